@@ -1,0 +1,12 @@
+within ServoLab.Electrical;
+model SignalVoltage "Generic voltage source using the input signal as source voltage"
+  import SI = ServoLab.SIunits;
+  ServoLab.Interfaces.PositivePin p "Positive electrical pin";
+  ServoLab.Interfaces.NegativePin n "Negative electrical pin";
+  ServoLab.Interfaces.RealInput v(unit="V") "Voltage between pin p and n (= p.v - n.v) as input signal";
+  SI.Current i "Current flowing from pin p to pin n";
+equation
+  v = p.v - n.v;
+  0 = p.i + n.i;
+  i = p.i;
+end SignalVoltage;

@@ -1,0 +1,6 @@
+within ServoLab.Interfaces;
+connector Flange_a "One-dimensional rotational flange of a shaft (filled circle icon)"
+  import SI = ServoLab.SIunits;
+  SI.Angle phi "Absolute rotation angle of the flange";
+  flow SI.Torque tau "Cut torque in the flange";
+end Flange_a;

@@ -1,0 +1,6 @@
+within ServoLab.Interfaces;
+connector Pin "Pin of an electrical component"
+  import SI = ServoLab.SIunits;
+  SI.ElectricPotential v "Potential at the pin";
+  flow SI.Current i "Current flowing into the pin";
+end Pin;

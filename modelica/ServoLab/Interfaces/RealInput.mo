@@ -1,0 +1,2 @@
+within ServoLab.Interfaces;
+connector RealInput = input Real "'input Real' as connector";

@@ -1,0 +1,2 @@
+within ServoLab.Interfaces;
+connector RealOutput = output Real "'output Real' as connector";

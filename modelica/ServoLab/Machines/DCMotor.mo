@@ -1,0 +1,44 @@
+within ServoLab.Machines;
+model DCMotor "Permanent-magnet brushed DC motor: armature R-L circuit, EMF and rotor inertia"
+  import SI = ServoLab.SIunits;
+  parameter SI.Resistance R=1.9 "Armature (terminal) resistance";
+  parameter SI.Inductance L=65e-6 "Armature (rotor) inductance";
+  parameter SI.ElectricalTorqueConstant Kt=13.4e-3 "Torque constant = back-EMF constant";
+  parameter SI.Inertia Im=5.8e-7 "Rotor moment of inertia";
+
+  ServoLab.Interfaces.PositivePin p "Positive armature terminal";
+  ServoLab.Interfaces.NegativePin n "Negative armature terminal";
+  ServoLab.Interfaces.Flange_b flange "Motor shaft";
+
+  ServoLab.Electrical.Resistor resistor(final R=R) "Armature resistance";
+  ServoLab.Electrical.Inductor inductor(final L=L, i(start=0, fixed=true)) "Armature inductance";
+  ServoLab.Electrical.EMF emf(final Kt=Kt) "Electro-mechanical converter";
+  ServoLab.Rotational.Inertia rotor(final J=Im, phi(start=0, fixed=true), w(start=0, fixed=true)) "Rotor inertia";
+
+  SI.Current i = inductor.i "Armature current (from p to n)";
+  SI.Voltage v = p.v - n.v "Armature terminal voltage u";
+  SI.Voltage E = emf.v "Back EMF (eq. 2.1.3)";
+  SI.Torque tau = emf.tau "Electrical torque on the rotor (= Kt*i, eq. 2.1.1)";
+  SI.Angle phi = rotor.phi "Rotor angle";
+  SI.AngularVelocity w = rotor.w "Rotor angular velocity";
+equation
+  connect(p, resistor.p);
+  connect(resistor.n, inductor.p);
+  connect(inductor.n, emf.p);
+  connect(emf.n, n);
+  connect(emf.flange, rotor.flange_a);
+  connect(rotor.flange_b, flange);
+  annotation (Documentation(info="<html>
+<p>Armature circuit <code>u = R*i + L*di/dt + E</code> (eq. 2.1.4) with back EMF
+<code>E = Kt*w</code> (eq. 2.1.3) and motor torque <code>tau = Kt*i</code> (eq. 2.1.1);
+the rotor inertia <code>Im</code> is between the EMF and the shaft <code>flange</code>.
+Friction is not modelled.</p>
+<p>The rotor starts at rest (<code>phi = 0</code>, <code>w = 0</code>, fixed) with zero
+armature current (fixed).</p>
+<p>Default parameters are of a 12 V, ~17 W coreless (ironless) brushed DC motor of 23 mm
+diameter; they are approximately the catalogue values of a Faulhaber 2342 S 012 CR
+(R = 1.9 Ohm, L = 65 uH, Kt = 13.4 mN.m/A, rotor inertia 5.8 g.cm2; no-load speed
+about 8100 rpm, mechanical time constant R*Im/Kt^2 = 6 ms). They are representative,
+rounded figures; check the current datasheet before quantitative use.</p>
+</html>"));
+end DCMotor;

@@ -1,0 +1,141 @@
+"""The flat model: servolab's front-end independent intermediate form.
+
+A front-end (today :mod:`servolab.frontend`, wrapping rumoca) turns Modelica
+source into a :class:`FlatModel`: scalar variables, scalar residual equations
+``0 = residual`` over sympy expressions, and the relations that generate
+events.  Every later stage of the compiler works on this form only.
+
+Conventions
+-----------
+* Every scalar variable has a real-valued sympy symbol; ``der(x)`` has a
+  symbol of its own, found through :attr:`FlatModel.derivative_of`.
+* Boolean values are stored as 0/1 reals.
+* A relation that generates events (one not under ``noEvent``) appears in the
+  equations as the boolean symbol of its :class:`Relation`, whose value the
+  runtime freezes between events.
+"""
+
+from dataclasses import dataclass, field
+from typing import Optional
+
+import sympy
+
+__all__ = ["SourceLocation", "Variable", "Equation", "Relation", "FlatModel", "TIME"]
+
+#: The independent variable.
+TIME = sympy.Symbol("time", real=True)
+
+
+@dataclass(frozen=True)
+class SourceLocation:
+    """A place in a Modelica source file."""
+
+    file: str
+    line: int
+
+    def __str__(self):
+        return f"{self.file}:{self.line}"
+
+
+@dataclass
+class Variable:
+    """A scalar variable of the flat model.
+
+    Attributes
+    ----------
+    name : str
+        Modelica name of the scalar, e.g. ``motor.inductor.i`` or ``x[2]``.
+    kind : str
+        ``'parameter'``, ``'constant'``, ``'input'``, ``'continuous'`` or
+        ``'discrete'``.
+    type : str
+        ``'Real'``, ``'Integer'`` or ``'Boolean'``.
+    causality : str
+        Declared causality: ``'parameter'``, ``'input'``, ``'output'`` or
+        ``'local'``.
+    symbol : sympy.Symbol
+        The symbol standing for the variable in expressions.
+    binding : sympy.Expr or None
+        Binding equation (``parameter Real k = 2*R``) of parameters.
+    start : sympy.Expr or None
+        The ``start`` attribute.
+    fixed : bool or None
+        The ``fixed`` attribute.
+    """
+
+    name: str
+    kind: str
+    type: str
+    causality: str
+    symbol: sympy.Symbol
+    binding: Optional[sympy.Expr] = None
+    start: Optional[sympy.Expr] = None
+    fixed: Optional[bool] = None
+    unit: Optional[str] = None
+    description: str = ""
+    min: Optional[float] = None
+    max: Optional[float] = None
+    nominal: Optional[float] = None
+    state_select: str = "default"
+    location: Optional[SourceLocation] = None
+
+    @property
+    def top_level(self):
+        """True for variables declared in the model itself, not in a component."""
+        return "." not in self.name.split("[", 1)[0]
+
+
+@dataclass
+class Equation:
+    """A scalar equation ``0 = residual``."""
+
+    residual: sympy.Expr
+    location: Optional[SourceLocation] = None
+    #: How often this equation was differentiated by index reduction.
+    order: int = 0
+
+
+@dataclass
+class Relation:
+    """A relation ``lhs op rhs`` that generates events; ``op`` is one of ``> >= < <=``."""
+
+    op: str
+    lhs: sympy.Expr
+    rhs: sympy.Expr
+    symbol: sympy.Symbol
+    location: Optional[SourceLocation] = None
+
+    @property
+    def indicator(self):
+        """Event indicator: positive where the relation holds (up to equality for >=/<=)."""
+        if self.op in (">", ">="):
+            return self.lhs - self.rhs
+        return self.rhs - self.lhs
+
+    def __str__(self):
+        return f"{self.lhs} {self.op} {self.rhs}"
+
+
+@dataclass
+class FlatModel:
+    """A flattened, scalarized model."""
+
+    name: str
+    description: str = ""
+    variables: list = field(default_factory=list)
+    equations: list = field(default_factory=list)
+    relations: list = field(default_factory=list)
+    #: der(x) symbol -> x symbol
+    derivative_of: dict = field(default_factory=dict)
+    #: DefaultExperiment attributes from the experiment annotation
+    experiment: dict = field(default_factory=dict)
+    location: Optional[SourceLocation] = None
+    #: Source files the model was compiled from (for rebuild checks and GUIDs)
+    source_files: list = field(default_factory=list)
+
+    def variable(self, name):
+        """The variable called `name` (KeyError if there is none)."""
+        for v in self.variables:
+            if v.name == name:
+                return v
+        raise KeyError(name)

@@ -1,0 +1,164 @@
+"""Build an FMU: generate the C sources, compile them, package the zip.
+
+The FMU holds one shared library serving both Model Exchange and
+Co-Simulation, and ``sources/`` so it can be compiled on other platforms.
+Packaging is deterministic: entries are sorted and carry a fixed
+timestamp, and the GUID is a hash of the sources, so the same Modelica
+sources give a byte-identical FMU.
+"""
+
+import hashlib
+import os
+import platform
+import re
+import shutil
+import subprocess
+import sys
+import tempfile
+import zipfile
+from pathlib import Path
+
+from . import __version__
+from .codegen import generate_config_h, generate_model_c
+from .compiler import compile_flat_model
+from .errors import ModelError, ToolchainError
+from .frontend import RUMOCA_VERSION, load_flat_model
+from .model_description import model_description_xml
+
+__all__ = ["build_fmu", "RUNTIME_DIR", "model_identifier", "platform_folder"]
+
+#: The fixed C runtime shipped inside the servolab package.
+RUNTIME_DIR = Path(__file__).with_name("runtime")
+_RUNTIME_SOURCES = ("fmi2.c", "solver.c", "linalg.c", "nonlinear.c")
+_RUNTIME_HEADERS = ("model.h", "solver.h")
+_FMI_HEADERS = ("fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.h")
+_ZIP_DATE = (1980, 1, 1, 0, 0, 0)
+
+
+def _fmi_headers_dir():
+    import fmpy
+
+    return Path(fmpy.__file__).with_name("c-code")
+
+
+def model_identifier(model):
+    """The FMI model identifier of a qualified model name: its last part."""
+    short = model.rsplit(".", 1)[-1]
+    if not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", short):
+        raise ModelError(f"model name '{model}' does not give a valid C identifier")
+    return short
+
+
+def platform_folder():
+    """FMI 2.0 binaries folder name of this machine, e.g. ``linux64``."""
+    bits = "64" if sys.maxsize > 2**32 else "32"
+    system = platform.system()
+    if system == "Linux":
+        return "linux" + bits, ".so"
+    if system == "Darwin":
+        return "darwin" + bits, ".dylib"
+    if system == "Windows":
+        return "win" + bits, ".dll"
+    raise ToolchainError(f"unsupported platform {system}")
+
+
+def _find_compiler():
+    cc = os.environ.get("CC")
+    candidates = [cc] if cc else ["cc", "gcc", "clang"]
+    for name in candidates:
+        found = shutil.which(name)
+        if found:
+            return found
+    raise ToolchainError(
+        f"no C compiler found ({'CC=' + cc if cc else 'tried cc, gcc, clang'}); "
+        "install one (e.g. apt-get install gcc) or set CC")
+
+
+def generate_sources(model, guid_seed=""):
+    """Return ({file name: text}, guid) of the C sources of `model`."""
+    files = {}
+    headers_dir = _fmi_headers_dir()
+    for name in _RUNTIME_SOURCES + _RUNTIME_HEADERS:
+        files[name] = (RUNTIME_DIR / name).read_text()
+    for name in _FMI_HEADERS:
+        files[name] = (headers_dir / name).read_text()
+    files["model.c"] = generate_model_c(model)
+    digest = hashlib.sha256(guid_seed.encode())
+    for name in sorted(files):
+        digest.update(name.encode() + b"\0" + files[name].encode() + b"\0")
+    h = digest.hexdigest()
+    guid = "{%s-%s-%s-%s-%s}" % (h[0:8], h[8:12], h[12:16], h[16:20], h[20:32])
+    files["config.h"] = generate_config_h(model, guid)
+    return files, guid
+
+
+def _compile(sources_dir, c_files, output):
+    cc = _find_compiler()
+    cmd = [cc, "-std=c99", "-O2", "-fPIC", "-shared", "-I.", "-o", str(output)] + list(c_files) + ["-lm"]
+    try:
+        proc = subprocess.run(cmd, cwd=sources_dir, capture_output=True, text=True)
+    except OSError as exc:
+        raise ToolchainError(f"cannot run the C compiler {cc}: {exc}") from None
+    if proc.returncode != 0:
+        raise ToolchainError(f"C compiler failed ({cc}):\n{proc.stderr.strip()[:4000]}")
+
+
+def build_fmu(path, model, out_dir, *, stamp=None):
+    """Build the FMU of a Modelica model.
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        A ``.mo`` file or a package directory.
+    model : str
+        Qualified model name, e.g. ``ServoLab.Plants.VoltageDrive``.
+    out_dir : str or pathlib.Path
+        Where ``<ShortName>.fmu`` is written.
+    stamp : str, optional
+        Text stored as ``resources/build-inputs.txt`` (used by
+        :func:`servolab.build.build_all` to skip unchanged rebuilds).
+
+    Returns
+    -------
+    pathlib.Path
+        The FMU written.
+
+    Raises
+    ------
+    ModelError, UnsupportedError, StructureError
+        For problems in the model, naming the file:line or variables.
+    ToolchainError
+        If no C compiler is available or it fails.
+    """
+    identifier = model_identifier(model)
+    flat = load_flat_model(path, model)
+    compiled = compile_flat_model(flat, identifier)
+    files, guid = generate_sources(compiled)
+    c_files = sorted(n for n in files if n.endswith(".c"))
+    xml = model_description_xml(compiled, guid, c_files,
+                                f"servolab {__version__} (rumoca {RUMOCA_VERSION})")
+    folder, ext = platform_folder()
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory(prefix="servolab-") as tmp:
+        src = Path(tmp) / "sources"
+        src.mkdir()
+        for name, text in files.items():
+            (src / name).write_text(text)
+        library = Path(tmp) / (identifier + ext)
+        _compile(src, c_files, library)
+        entries = [("modelDescription.xml", xml.encode())]
+        entries += [(f"sources/{n}", files[n].encode()) for n in sorted(files)]
+        entries.append((f"binaries/{folder}/{identifier}{ext}", library.read_bytes()))
+        if stamp is not None:
+            entries.append(("resources/build-inputs.txt", stamp.encode()))
+        target = out_dir / f"{identifier}.fmu"
+        partial = target.with_suffix(".fmu.part")
+        with zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as zf:
+            for name, data in sorted(entries):
+                info = zipfile.ZipInfo(name, date_time=_ZIP_DATE)
+                info.compress_type = zipfile.ZIP_DEFLATED
+                info.external_attr = 0o644 << 16
+                zf.writestr(info, data)
+        os.replace(partial, target)
+    return target

@@ -1,0 +1,633 @@
+"""Front-end adapter: Modelica source -> :class:`~servolab.flatmodel.FlatModel`.
+
+This is the only module that knows rumoca.  rumoca parses, resolves and
+flattens the model; its flat DAE (``Model.to_dict("dae")``: variables, an
+expression node graph and residual equations) is translated here into
+scalar sympy equations.  Array expressions are evaluated with Modelica's
+array semantics and scalarized.
+"""
+
+import os
+import re
+from pathlib import Path
+
+import numpy as np
+import sympy
+
+from .errors import ModelError, UnsupportedError
+from .flatmodel import TIME, Equation, FlatModel, Relation, SourceLocation, Variable
+
+__all__ = ["load_flat_model", "RUMOCA_VERSION"]
+
+#: The rumoca release the adapter was written against (pinned in pyproject.toml).
+RUMOCA_VERSION = "0.10.2"
+
+_RELATION_OPS = {"greater": ">", "greater_equal": ">=", "less": "<", "less_equal": "<="}
+_SYMPY_RELATIONS = {">": sympy.Gt, ">=": sympy.Ge, "<": sympy.Lt, "<=": sympy.Le}
+
+_ELEMENTARY = {
+    "sin": sympy.sin, "cos": sympy.cos, "tan": sympy.tan,
+    "asin": sympy.asin, "acos": sympy.acos, "atan": sympy.atan,
+    "sinh": sympy.sinh, "cosh": sympy.cosh, "tanh": sympy.tanh,
+    "exp": sympy.exp, "log": sympy.log, "sqrt": sympy.sqrt,
+    "abs": sympy.Abs, "sign": sympy.sign,
+    "log10": lambda x: sympy.log(x, 10),
+}
+
+
+def _scalar_names(name, dims):
+    if not dims:
+        return [name]
+    return [f"{name}[{','.join(str(i + 1) for i in idx)}]" for idx in np.ndindex(*dims)]
+
+
+class _Sources:
+    """Maps rumoca source spans to file:line."""
+
+    def __init__(self, source_map):
+        self._files = {}
+        for source_id, path, text in source_map.get("files", []):
+            starts = [0] + [m.end() for m in re.finditer("\n", text)]
+            self._files[source_id] = (path, text, starts)
+
+    def location(self, provenance):
+        span = (provenance or {}).get("span") if isinstance(provenance, dict) else None
+        if not span or span.get("source") not in self._files:
+            return None
+        path, _, starts = self._files[span["source"]]
+        line = int(np.searchsorted(starts, span["start"], side="right"))
+        return SourceLocation(os.path.basename(path) if not os.path.isabs(path) else path, line)
+
+    def texts(self):
+        return [(path, text) for path, text, _ in self._files.values()]
+
+
+class _Translator:
+    """Evaluates rumoca expression nodes to sympy expressions / object arrays."""
+
+    def __init__(self, storage, sources, flat):
+        self.sources = sources
+        self.flat = flat
+        self.nodes = storage["expressions"]["nodes"]
+        self.provenance = storage["expressions"].get("provenance", [])
+        operands = storage["expressions"]["operands"]
+        subscripts = storage["expressions"]["subscripts"]
+        # Nodes with a variable number of operands take them in node order
+        # from one shared list (and the same for subscripts).
+        self.operands = {}
+        self.subscripts = {}
+        op_pos = sub_pos = 0
+        for i, node in enumerate(self.nodes):
+            (kind, body), = node.items() if isinstance(node, dict) else ((node, None),)
+            if isinstance(body, dict) and "operand_count" in body:
+                n = body["operand_count"]
+                self.operands[i] = operands[op_pos:op_pos + n]
+                op_pos += n
+            if isinstance(body, dict) and "subscript_count" in body:
+                n = body["subscript_count"]
+                self.subscripts[i] = subscripts[sub_pos:sub_pos + n]
+                sub_pos += n
+        self.value_of_var = {}      # rumoca variable index -> sympy symbol or object array
+        self.der_of_var = {}        # rumoca variable index -> der symbols (array)
+        self.binders = {}
+        self.relation_symbols = {}  # (op, lhs, rhs) -> Relation
+
+    def where(self, node_id):
+        if node_id < len(self.provenance):
+            return self.sources.location(self.provenance[node_id])
+        return None
+
+    def fail(self, message, node_id):
+        raise UnsupportedError(message, self.where(node_id))
+
+    # -- evaluation --------------------------------------------------------
+    def value(self, node_id, no_event=False):
+        node = self.nodes[node_id]
+        if node == "time" or node == {"coordinate": "time"}:
+            return TIME
+        (kind, body), = node.items()
+        handler = getattr(self, "_" + kind, None)
+        if handler is None:
+            self.fail(f"unsupported expression kind '{kind}'", node_id)
+        return handler(node_id, body, no_event)
+
+    def _literal(self, node_id, body, no_event):
+        (kind, v), = body.items()
+        if kind == "boolean":
+            return sympy.true if v else sympy.false
+        if kind == "integer":
+            return sympy.Integer(v)
+        if kind == "real":
+            if float(v).is_integer() and abs(v) < 1e15:
+                return sympy.Integer(int(v))
+            return sympy.Float(repr(float(v)))
+        self.fail(f"unsupported literal of type {kind}", node_id)
+
+    def _coordinate(self, node_id, body, no_event):
+        if body == "time":
+            return TIME
+        (kind, ref), = body.items()
+        if kind == "binder":
+            return sympy.Integer(self.binders[(ref["domain"], ref["ordinal"])])
+        if kind == "derivative":
+            if ref not in self.der_of_var:
+                self.fail("der() of a variable that is not continuous", node_id)
+            return self.der_of_var[ref]
+        if ref not in self.value_of_var:
+            self.fail(f"reference to unsupported variable #{ref}", node_id)
+        return self.value_of_var[ref]
+
+    def _index(self, node_id, body, no_event):
+        base = self.value(body["base"], no_event)
+        idx = []
+        for sub in self.subscripts[node_id]:
+            (kind, arg), = sub["kind"].items() if isinstance(sub["kind"], dict) else ((sub["kind"], None),)
+            if kind == "index":
+                i = self.value(arg, no_event)
+                if not (isinstance(i, sympy.Integer) or (isinstance(i, np.ndarray))):
+                    i = sympy.sympify(i)
+                    if not i.is_Integer:
+                        self.fail("array subscript must be a constant integer", node_id)
+                if isinstance(i, np.ndarray):
+                    idx.append([int(k) - 1 for k in i.ravel()])
+                else:
+                    idx.append(int(i) - 1)
+            elif kind in ("colon", "all"):
+                idx.append(slice(None))
+            else:
+                self.fail(f"unsupported subscript '{kind}'", node_id)
+        if not isinstance(base, np.ndarray):
+            self.fail("subscript on a scalar", node_id)
+        try:
+            return base[tuple(idx)]
+        except IndexError:
+            raise ModelError("array index out of bounds", self.where(node_id)) from None
+
+    def _array(self, node_id, body, no_event):
+        items = [self.value(o, no_event) for o in self.operands[node_id]]
+        return _stack(items)
+
+    def _unary(self, node_id, body, no_event):
+        v = self.value(body["operand"], no_event)
+        op = body["operator"]
+        if op in ("negate", "minus", "elementwise_negate"):
+            return -v if not isinstance(v, np.ndarray) else np.negative(v)
+        if op in ("plus", "elementwise_plus"):
+            return v
+        if op == "not":
+            return _elementwise(sympy.Not, v)
+        self.fail(f"unsupported unary operator '{op}'", node_id)
+
+    def _binary(self, node_id, body, no_event):
+        op = body["operator"]
+        a = self.value(body["lhs"], no_event)
+        b = self.value(body["rhs"], no_event)
+        if op in _RELATION_OPS:
+            return self.relation(_RELATION_OPS[op], a, b, node_id, no_event)
+        if op in ("equal", "not_equal"):
+            if _depends_on_continuous(a, b, self.flat):
+                self.fail("'==' / '<>' on Real variables is not allowed", node_id)
+            rel = sympy.Eq(a, b) if op == "equal" else sympy.Ne(a, b)
+            return rel
+        if op in ("add", "elementwise_add"):
+            return _arith(np.add, a, b)
+        if op in ("subtract", "elementwise_subtract"):
+            return _arith(np.subtract, a, b)
+        if op == "multiply":
+            return _multiply(a, b)
+        if op == "elementwise_multiply":
+            return _arith(np.multiply, a, b)
+        if op in ("divide", "elementwise_divide"):
+            return _arith(lambda x, y: x / y, a, b)
+        if op in ("power", "elementwise_power"):
+            if isinstance(a, np.ndarray) and op == "power":
+                self.fail("matrix power is not supported", node_id)
+            return _arith(lambda x, y: x ** y, a, b)
+        if op == "and":
+            return _arith(lambda x, y: sympy.And(_as_bool(x), _as_bool(y)), a, b)
+        if op == "or":
+            return _arith(lambda x, y: sympy.Or(_as_bool(x), _as_bool(y)), a, b)
+        self.fail(f"unsupported operator '{op}'", node_id)
+
+    def _conditional(self, node_id, body, no_event):
+        ops = self.operands[node_id]
+        # c1, v1, c2, v2, ..., else
+        conds = [self.value(o, no_event) for o in ops[0:-1:2]]
+        vals = [self.value(o, no_event) for o in ops[1:-1:2]] + [self.value(ops[-1], no_event)]
+        for c in conds:
+            if isinstance(c, np.ndarray):
+                self.fail("array-valued if-condition", node_id)
+        shape = next((v.shape for v in vals if isinstance(v, np.ndarray)), None)
+        if shape is None:
+            return _piecewise(conds, vals)
+        out = np.empty(shape, dtype=object)
+        for idx in np.ndindex(*shape):
+            out[idx] = _piecewise(conds, [v[idx] if isinstance(v, np.ndarray) else v for v in vals])
+        return out
+
+    def _builtin(self, node_id, body, no_event):
+        name = body["builtin"]
+        ops = self.operands.get(node_id, [])
+        if name == "no_event":
+            return self.value(ops[0], True)
+        args = [self.value(o, no_event) for o in ops]
+        if name in _ELEMENTARY:
+            return _elementwise(_ELEMENTARY[name], args[0])
+        if name == "smooth":
+            return args[1]
+        if name in ("min", "max"):
+            f = sympy.Min if name == "min" else sympy.Max
+            if len(args) == 1:
+                return f(*np.asarray(args[0]).ravel())
+            return _arith(f, args[0], args[1])
+        if name == "atan2":
+            return _arith(sympy.atan2, args[0], args[1])
+        if name == "sum":
+            return sympy.Add(*np.asarray(args[0]).ravel())
+        if name == "product":
+            return sympy.Mul(*np.asarray(args[0]).ravel())
+        if name == "transpose":
+            return np.asarray(args[0]).T
+        if name in ("promoted_cat1", "cat1", "promoted_cat2", "cat2"):
+            arrays = [_as_matrix(a) for a in args]
+            return np.concatenate(arrays, axis=0 if name.endswith("1") else 1)
+        if name in ("zeros", "ones"):
+            dims = [int(a) for a in args]
+            return np.full(dims, sympy.Integer(0 if name == "zeros" else 1), dtype=object)
+        if name == "fill":
+            return np.full([int(a) for a in args[1:]], args[0], dtype=object)
+        if name == "identity":
+            n = int(args[0])
+            return np.array(sympy.eye(n).tolist(), dtype=object)
+        if name == "cross":
+            x, y = args
+            return np.array([x[1] * y[2] - x[2] * y[1], x[2] * y[0] - x[0] * y[2], x[0] * y[1] - x[1] * y[0]], dtype=object)
+        if name == "der":
+            return _elementwise(self.flat_time_derivative, args[0])
+        self.fail(f"built-in function '{name}' is not supported", node_id)
+
+    def _function_call(self, node_id, body, no_event):
+        self.fail("calls of user-defined functions are not supported", node_id)
+
+    # -- relations -----------------------------------------------------------
+    def relation(self, op, a, b, node_id, no_event):
+        if isinstance(a, np.ndarray) or isinstance(b, np.ndarray):
+            self.fail("relation between arrays", node_id)
+        if no_event or not _depends_on_continuous(a, b, self.flat):
+            return _SYMPY_RELATIONS[op](a, b)
+        key = (op, a, b)
+        if key not in self.relation_symbols:
+            k = len(self.relation_symbols)
+            sym = sympy.Symbol(f"__rel{k}")
+            self.relation_symbols[key] = Relation(op, a, b, sym, self.where(node_id))
+        return self.relation_symbols[key].symbol
+
+    def flat_time_derivative(self, expr):
+        der_sym = {x: d for d, x in self.flat.derivative_of.items()}
+        out = sympy.diff(expr, TIME)
+        for s in sorted(expr.free_symbols, key=lambda s: s.name):
+            if s in der_sym:
+                out += sympy.diff(expr, s) * der_sym[s]
+            elif s != TIME and sympy.diff(expr, s) != 0 and not _is_known_constant(s, self.flat):
+                raise UnsupportedError(f"der() of an expression in '{s}' which is not a state")
+        return out
+
+
+def _is_known_constant(sym, flat):
+    for v in flat.variables:
+        if v.symbol == sym:
+            return v.kind in ("parameter", "constant")
+    return False
+
+
+def _depends_on_continuous(a, b, flat):
+    """True when a relation may change during continuous integration."""
+    syms = set()
+    for e in (a, b):
+        syms |= getattr(e, "free_symbols", set())
+    if TIME in syms:
+        return True
+    kinds = {v.symbol: v.kind for v in flat.variables}
+    return any(kinds.get(s) in ("continuous", "input") or s in flat.derivative_of for s in syms)
+
+
+def _is_condition(x):
+    """True for boolean-valued expressions (sympy's Symbol is a Boolean too, so test the kinds)."""
+    return (isinstance(x, (sympy.core.relational.Relational, sympy.logic.boolalg.BooleanFunction,
+                           sympy.logic.boolalg.BooleanAtom))
+            or isinstance(x, sympy.Symbol) and x.name.startswith("__rel"))
+
+
+def _as_bool(x):
+    if _is_condition(x):
+        return x
+    # a Boolean variable stored as 0/1: its value only changes at events
+    return sympy.Gt(x, sympy.Rational(1, 2))
+
+
+def _piecewise(conds, vals):
+    pieces = [(v, _as_bool(c)) for c, v in zip(conds, vals[:-1])]
+    pieces.append((vals[-1], True))
+    if any(_is_condition(v) for v in vals):
+        pieces = [(_bool_value(v), c) for v, c in pieces]
+    return sympy.Piecewise(*pieces)
+
+
+def _bool_value(v):
+    if v is sympy.true:
+        return sympy.Integer(1)
+    if v is sympy.false:
+        return sympy.Integer(0)
+    if _is_condition(v):
+        return sympy.Piecewise((1, v), (0, True))
+    return v
+
+
+def _stack(items):
+    if any(isinstance(i, np.ndarray) for i in items):
+        return np.stack([np.asarray(i, dtype=object) for i in items])
+    out = np.empty(len(items), dtype=object)
+    out[:] = items
+    return out
+
+
+def _as_matrix(a):
+    a = np.asarray(a, dtype=object)
+    while a.ndim < 2:
+        a = a.reshape((1,) * (2 - a.ndim) + a.shape)
+    return a
+
+
+def _elementwise(f, v):
+    if isinstance(v, np.ndarray):
+        out = np.empty(v.shape, dtype=object)
+        for idx in np.ndindex(*v.shape):
+            out[idx] = f(v[idx])
+        return out
+    return f(v)
+
+
+def _arith(f, a, b):
+    if isinstance(a, np.ndarray) or isinstance(b, np.ndarray):
+        a2, b2 = np.broadcast_arrays(np.asarray(a, dtype=object), np.asarray(b, dtype=object))
+        out = np.empty(a2.shape, dtype=object)
+        for idx in np.ndindex(*a2.shape):
+            out[idx] = f(a2[idx], b2[idx])
+        return out
+    return f(a, b)
+
+
+def _multiply(a, b):
+    if isinstance(a, np.ndarray) and isinstance(b, np.ndarray):
+        if a.ndim == 1 and b.ndim == 1:
+            return sympy.Add(*[x * y for x, y in zip(a, b)])
+        out = np.dot(a, b)
+        return out
+    return _arith(lambda x, y: x * y, a, b)
+
+
+def _literal_number(expr):
+    """The Python number of a constant expression, else None."""
+    try:
+        v = sympy.sympify(expr)
+    except (TypeError, sympy.SympifyError):
+        return None
+    if v is sympy.true:
+        return 1.0
+    if v is sympy.false:
+        return 0.0
+    if v.is_number:
+        return float(v)
+    return None
+
+
+def _experiment_annotation(texts, model_name):
+    short = model_name.rsplit(".", 1)[-1]
+    pattern = re.compile(r"\b(model|block|class)\s+" + re.escape(short) + r"\b")
+    for _, text in texts:
+        m = pattern.search(text)
+        if not m:
+            continue
+        end = re.search(r"\bend\s+" + re.escape(short) + r"\s*;", text[m.end():])
+        body = text[m.end(): m.end() + end.start()] if end else text[m.end():]
+        e = re.search(r"experiment\s*\(([^)]*)\)", body)
+        if not e:
+            return {}
+        out = {}
+        for key, val in re.findall(r"(\w+)\s*=\s*([-+0-9.eE]+)", e.group(1)):
+            out[key] = float(val)
+        return out
+    return {}
+
+
+def _parse_rumoca_message(text):
+    """(message, SourceLocation or None) from a rumoca diagnostic text."""
+    m = re.search(r"([\w./\\-]+\.mo):(\d+)(?::\d+)?", text)
+    loc = SourceLocation(m.group(1), int(m.group(2))) if m else None
+    lines = [ln.strip() for ln in text.strip().splitlines() if ln.strip()]
+    first = lines[0] if lines else text
+    first = re.sub(r"^(error(\[[^\]]*\])?:\s*)", "", first)
+    return first, loc
+
+
+def _compile(path, model):
+    import rumoca
+
+    path = Path(path)
+    session = rumoca.Session()
+    try:
+        compiled = session.load(str(path), model=model)
+    except rumoca.RumocaError as exc:
+        message = str(exc)
+        location = None
+        try:
+            for diag in rumoca.validate(str(path), model=model) or []:
+                rendered = str(getattr(diag, "message", diag))
+                msg, location = _parse_rumoca_message(rendered)
+                if location:
+                    message = msg
+                    break
+        except Exception:  # validate is only used to find a line number
+            pass
+        if location is None:
+            message, location = _parse_rumoca_message(message)
+        message = re.sub(r"^todae failed: \S+ failed in ToDae: ", "", message)
+        raise ModelError(message, location or str(path)) from None
+    return compiled
+
+
+def load_flat_model(path, model):
+    """Compile the Modelica model `model` from `path` to a :class:`FlatModel`.
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        A ``.mo`` file, or a package directory / ``package.mo``; rumoca also
+        reads the other ``.mo`` files in the same folder.
+    model : str
+        Fully qualified name of the model, e.g. ``ServoLab.Plants.VoltageDrive``.
+
+    Returns
+    -------
+    FlatModel
+
+    Raises
+    ------
+    ModelError
+        For syntax errors, unknown classes and unbalanced models, with
+        ``file:line`` where rumoca gives one.
+    UnsupportedError
+        For constructs outside the supported subset.
+    """
+    path = Path(path)
+    if path.is_dir():
+        path = path / "package.mo"
+    if not path.exists():
+        raise ModelError(f"no such file: {path}")
+    compiled = _compile(path, model)
+    data = compiled.to_dict("dae")
+    storage = data["storage"]
+    sources = _Sources(data.get("source_map", {}))
+    flat = FlatModel(name=model)
+    flat.experiment = _experiment_annotation(sources.texts(), model)
+    flat.source_files = sorted({p for p, _ in sources.texts()})
+    tr = _Translator(storage, sources, flat)
+    value_types = storage["value_types"]
+
+    unsupported = [k for k in ("functions", "initialization_equation_operations", "discrete_real_equations",
+                               "event_actions", "clocks", "previous_values", "delays", "model_event_transactions")
+                   if storage.get(k)]
+    if unsupported:
+        what = {"functions": "user-defined functions", "initialization_equation_operations": "initial equations",
+                "discrete_real_equations": "when-equations / discrete Real equations",
+                "event_actions": "when-equations / reinit", "clocks": "synchronous clocks",
+                "previous_values": "pre()", "delays": "delay()",
+                "model_event_transactions": "when-equations"}
+        raise UnsupportedError(f"{what[unsupported[0]]} are not supported (model {model})")
+
+    # Declare symbols first: expressions refer to variables by index.
+    rumoca_vars = storage["variables"]
+    declared = []
+    for index, rv in enumerate(rumoca_vars):
+        attrs = rv["attributes"]
+        vtype = value_types[rv["value_type"]]
+        if vtype.get("record_name"):
+            raise UnsupportedError(f"record variable '{rv['name']}' is not supported",
+                                   sources.location(rv.get("declaration")))
+        scalar = {"real": "Real", "integer": "Integer", "boolean": "Boolean"}.get(vtype["scalar"])
+        if scalar is None:
+            raise UnsupportedError(f"variable '{rv['name']}' of type {vtype['scalar']} is not supported",
+                                   sources.location(rv.get("declaration")))
+        dims = vtype["dimensions"]
+        names = _scalar_names(rv["name"], dims)
+        syms = [sympy.Symbol(n, real=True) for n in names]
+        tr.value_of_var[index] = syms[0] if not dims else np.array(syms, dtype=object).reshape(dims)
+        role = rv["role"]
+        kind = {"parameter": "parameter", "constant": "constant", "input": "input",
+                "state": "continuous", "algebraic": "continuous", "output": "continuous",
+                "discrete_value": "discrete", "discrete_real": "discrete"}.get(role)
+        if kind is None:
+            raise UnsupportedError(f"variable '{rv['name']}' with role {role} is not supported",
+                                   sources.location(rv.get("declaration")))
+        if rv.get("variability") == "constant":
+            kind = "constant"
+        causality = attrs.get("causality") or "local"
+        if causality not in ("parameter", "input", "output", "local"):
+            causality = "local"
+        if kind in ("parameter", "constant"):
+            causality = "parameter"
+        loc = sources.location(rv.get("declaration"))
+        for n, s in zip(names, syms):
+            v = Variable(name=n, kind=kind, type=scalar, causality=causality, symbol=s,
+                         unit=attrs.get("unit"), description=attrs.get("description") or "",
+                         state_select=str(attrs.get("state_select") or "Default").lower(), location=loc)
+            flat.variables.append(v)
+        declared.append((index, rv, names, dims))
+        if kind == "continuous":
+            ders = [sympy.Symbol(f"der({n})", real=True) for n in names]
+            tr.der_of_var[index] = ders[0] if not dims else np.array(ders, dtype=object).reshape(dims)
+            for d, s in zip(ders, syms):
+                flat.derivative_of[d] = s
+
+    by_name = {v.name: v for v in flat.variables}
+    for index, rv, names, dims in declared:
+        attrs = rv["attributes"]
+
+        def per_scalar(node_id):
+            if node_id is None:
+                return [None] * len(names)
+            val = tr.value(node_id)
+            if isinstance(val, np.ndarray):
+                flat_vals = list(np.broadcast_to(val, dims).ravel()) if dims else None
+                if flat_vals is None:
+                    raise ModelError(f"array value for scalar '{rv['name']}'", sources.location(rv.get("declaration")))
+                return flat_vals
+            return [val] * len(names)
+
+        bindings = per_scalar(attrs.get("binding"))
+        starts = per_scalar(attrs.get("start"))
+        fixed = attrs.get("fixed")
+        if isinstance(fixed, list):
+            fixed = (fixed * len(names))[: len(names)] if len(fixed) in (1, len(names)) else [None] * len(names)
+        else:
+            fixed = [fixed] * len(names)
+        for n, b, s, f in zip(names, bindings, starts, fixed):
+            v = by_name[n]
+            if v.type == "Boolean":
+                b = _bool_value(b) if b is not None else None
+                s = _bool_value(s) if s is not None else None
+            v.binding = b
+            v.start = s
+            v.fixed = f
+            for key in ("min", "max", "nominal"):
+                raw = attrs.get(key)
+                if raw is not None:
+                    number = _literal_number(tr.value(raw)) if isinstance(raw, int) else None
+                    setattr(v, key, number)
+
+    # Boolean / discrete variables defined by an expression evaluated at events
+    for owner in storage.get("discrete_value_owners", []):
+        targets = owner["targets"]
+        branches = owner["branches"]
+        loc = sources.location(branches[0].get("provenance")) if branches else None
+        if len(branches) != 1 or branches[0].get("activation") != "always" or len(targets) != 1:
+            raise UnsupportedError("when-equations are not supported", loc)
+        target = tr.value_of_var[targets[0]]
+        val = tr.value(branches[0]["values"][0]["value"])
+        if isinstance(target, np.ndarray):
+            raise UnsupportedError("array-valued discrete equation", loc)
+        flat.equations.append(Equation(target - _bool_value(val), loc))
+
+    for op in storage["continuous_equation_operations"]:
+        (kind, body), = op.items()
+        loc = sources.location(body.get("provenance"))
+        if kind == "residual":
+            _add_residual(flat, tr.value(body["residual"]), loc)
+        elif kind == "structured":
+            domain = storage["domains"][body["domain"]]
+            if domain.get("parent") is not None:
+                raise UnsupportedError("nested for-equations are not supported", loc)
+            binders = domain["domain"]["binders"]
+            ranges = [range(b["lower"], b["upper"] + 1, b["step"]) for b in binders]
+            for values in (np.array(np.meshgrid(*ranges, indexing="ij")).reshape(len(ranges), -1).T
+                           if body.get("scalar_view") == "BinderSubstitution" else [None]):
+                if values is not None:
+                    for ordinal, val in enumerate(values):
+                        tr.binders[(body["domain"], ordinal)] = int(val)
+                for b in body["bodies"]:
+                    _add_residual(flat, tr.value(b), loc)
+        else:
+            raise UnsupportedError(f"equation kind '{kind}' is not supported", loc)
+
+    flat.relations = list(tr.relation_symbols.values())
+    return flat
+
+
+def _add_residual(flat, value, loc):
+    if isinstance(value, np.ndarray):
+        for r in value.ravel():
+            flat.equations.append(Equation(sympy.sympify(r), loc))
+    elif _is_condition(value):
+        raise ModelError("equation between Boolean expressions is not supported", loc)
+    else:
+        flat.equations.append(Equation(sympy.sympify(value), loc))

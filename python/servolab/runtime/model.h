@@ -1,0 +1,115 @@
+/* Interface between the fixed servolab FMI 2.0 runtime and the small files
+ * generated per model (config.h, model.c).
+ *
+ * Every variable of the model -- parameters, inputs, states, derivatives,
+ * outputs and locals, of type Real, Integer or Boolean -- lives in one double
+ * array `r`, indexed by its FMI value reference.  The runtime owns the FMI API,
+ * the state machine, the ODE solver and event handling; the generated code
+ * only evaluates the model equations.
+ *
+ * Relations in if-expressions (not under noEvent) are frozen between events in
+ * `rel`: relation k is evaluated from the variables only by
+ * model_update_relations(), which the runtime calls at initialization and at
+ * every event; in between, model_evaluate() reads rel[k] and reports the
+ * continuous event indicator z[k] (whose sign change signals that relation k
+ * would change).
+ */
+#ifndef SERVOLAB_MODEL_H
+#define SERVOLAB_MODEL_H
+
+#include <stddef.h>
+#include "config.h" /* generated: MODEL_IDENTIFIER, INSTANTIATION_TOKEN, NR, NX, NZ */
+
+/* Keep arrays non-empty so models without states or events compile. */
+#define SL_DIM(n) ((n) > 0 ? (n) : 1)
+
+/* Type of a variable in `r`. */
+typedef enum { SL_REAL = 0, SL_INTEGER = 1, SL_BOOLEAN = 2 } SLType;
+
+/* FMI causality of a variable, as it appears in modelDescription.xml. */
+typedef enum {
+    SL_PARAMETER = 0,   /* fixed parameter, settable before initialization */
+    SL_CALCULATED = 1,  /* calculatedParameter, computed from parameters */
+    SL_INPUT = 2,       /* input, settable at any time */
+    SL_OUTPUT = 3,
+    SL_LOCAL = 4,
+    SL_INDEPENDENT = 5  /* not stored in r (time); unused for now */
+} SLCausality;
+
+typedef struct SLModel {
+    double time;
+    double r[SL_DIM(NR)];
+    int rel[SL_DIM(NZ)];
+    /* Set by the generated code (through sl_log_error) when an evaluation
+     * fails; the runtime then returns fmi2Error. */
+    int failed;
+    /* Opaque pointer to the runtime's instance, for logging. */
+    void *instance;
+} SLModel;
+
+/* Tables generated in model.c */
+extern const unsigned int sl_state_vr[SL_DIM(NX)];      /* value reference of each state x[i] */
+extern const unsigned int sl_derivative_vr[SL_DIM(NX)]; /* value reference of der(x[i]) */
+extern const unsigned char sl_var_type[SL_DIM(NR)];     /* SLType of r[vr] */
+extern const unsigned char sl_var_causality[SL_DIM(NR)];/* SLCausality of r[vr] */
+extern const char *const sl_var_name[SL_DIM(NR)];       /* Modelica name of r[vr], for messages */
+
+/* Set every variable to its start value / default (the values after
+ * fmi2Instantiate and fmi2Reset). */
+void model_set_start_values(SLModel *m);
+
+/* Compute calculated parameters and start values bound to parameter
+ * expressions from the current parameter values, then check parameter
+ * validity.  Called at fmi2ExitInitializationMode (and at
+ * fmi2EnterInitializationMode so getters see consistent values).
+ * Returns 0 on success; on a bad parameter it logs through sl_log_error and
+ * returns nonzero. */
+int model_compute_parameters(SLModel *m);
+
+/* From time, states, inputs, parameters and the frozen relations rel[],
+ * compute derivatives, outputs and all other variables into r.
+ * Returns 0 on success, nonzero on failure (already logged). */
+int model_evaluate(SLModel *m);
+
+/* Event indicators from the values computed by the last model_evaluate();
+ * z[k] belongs to relation k.  For a relation that is currently true the
+ * indicator is positive, for one that is false it is negative or zero,
+ * and a sign change means the relation would change. */
+void model_event_indicators(const SLModel *m, double *z);
+
+/* Evaluate every relation from the current variables (call model_evaluate
+ * first) and store it in rel[].  Returns the number of relations that changed. */
+int model_update_relations(SLModel *m);
+
+/* Earliest time event strictly after m->time, or a value >= 1e300 if none. */
+double model_next_time_event(const SLModel *m);
+
+/* Provided by the runtime for the generated code. */
+void sl_log_error(SLModel *m, const char *fmt, ...);
+void sl_log_warning(SLModel *m, const char *fmt, ...);
+/* Solve A x = b in place (A is n*n row-major, overwritten by its LU factors,
+ * b by x) with partial pivoting.  Returns 0, or nonzero if A is singular. */
+int sl_solve_linear(int n, double *A, double *b);
+/* Solve the nonlinear system 0 = f(x) for the variables r[vrs[0..n-1]] by
+ * damped Newton iteration from their current values; residual(m, f) and
+ * jacobian(m, J) (n*n row-major) evaluate at the values in r.  Returns 0, or
+ * nonzero after logging a message naming `what` and the time. */
+int sl_solve_nonlinear(SLModel *m, int n, const unsigned int *vrs,
+                       void (*residual)(SLModel *m, double *f),
+                       void (*jacobian)(SLModel *m, double *J), const char *what);
+
+/* Constants the generated code may use, not defined by strict C99 <math.h>. */
+#ifndef M_PI
+#define M_PI 3.14159265358979323846
+#endif
+#ifndef M_E
+#define M_E 2.71828182845904523536
+#endif
+#ifndef M_LN10
+#define M_LN10 2.30258509299404568402
+#endif
+#ifndef NAN
+#define NAN (0.0 / 0.0)
+#endif
+
+#endif

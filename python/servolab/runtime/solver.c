@@ -1,0 +1,398 @@
+/* servolab runtime: embedded adaptive ODE solver with event location.
+ * See solver.h for the method, tolerances and event handling. */
+#include <math.h>
+#include <float.h>
+#include <string.h>
+#include "solver.h"
+
+/* ---- Dormand-Prince 5(4) coefficients ---------------------------------- */
+#define C2 (1.0 / 5.0)
+#define C3 (3.0 / 10.0)
+#define C4 (4.0 / 5.0)
+#define C5 (8.0 / 9.0)
+#define A21 (1.0 / 5.0)
+#define A31 (3.0 / 40.0)
+#define A32 (9.0 / 40.0)
+#define A41 (44.0 / 45.0)
+#define A42 (-56.0 / 15.0)
+#define A43 (32.0 / 9.0)
+#define A51 (19372.0 / 6561.0)
+#define A52 (-25360.0 / 2187.0)
+#define A53 (64448.0 / 6561.0)
+#define A54 (-212.0 / 729.0)
+#define A61 (9017.0 / 3168.0)
+#define A62 (-355.0 / 33.0)
+#define A63 (46732.0 / 5247.0)
+#define A64 (49.0 / 176.0)
+#define A65 (-5103.0 / 18656.0)
+#define A71 (35.0 / 384.0)
+#define A73 (500.0 / 1113.0)
+#define A74 (125.0 / 192.0)
+#define A75 (-2187.0 / 6784.0)
+#define A76 (11.0 / 84.0)
+/* error coefficients: 5th-order weights minus 4th-order weights */
+#define E1 (71.0 / 57600.0)
+#define E3 (-71.0 / 16695.0)
+#define E4 (71.0 / 1920.0)
+#define E5 (-17253.0 / 339200.0)
+#define E6 (22.0 / 525.0)
+#define E7 (-1.0 / 40.0)
+/* 4th-order continuous extension (Shampine / Hairer-Norsett-Wanner) */
+#define D1 (-12715105075.0 / 11282082432.0)
+#define D3 (87487479700.0 / 32700410799.0)
+#define D4 (-10690763975.0 / 1880347072.0)
+#define D5 (701980252875.0 / 199316789632.0)
+#define D6 (-1453857185.0 / 822651844.0)
+#define D7 (69997945.0 / 29380423.0)
+
+/* step-size controller */
+#define SAFETY 0.9
+#define FAC_MIN 0.2
+#define FAC_MAX 10.0
+
+/* ---- helpers ------------------------------------------------------------ */
+
+static void set_states(SLModel *m, const double *x)
+{
+    int i;
+    for (i = 0; i < NX; i++) m->r[sl_state_vr[i]] = x[i];
+    (void)x;
+}
+
+static void get_states(const SLModel *m, double *x)
+{
+    int i;
+    for (i = 0; i < NX; i++) x[i] = m->r[sl_state_vr[i]];
+    (void)x;
+}
+
+static void get_derivatives(const SLModel *m, double *f)
+{
+    int i;
+    for (i = 0; i < NX; i++) f[i] = m->r[sl_derivative_vr[i]];
+    (void)f;
+}
+
+/* Evaluate the model at (t, x); derivatives into f (may be NULL). */
+static int eval_at(SLSolver *s, SLModel *m, double t, const double *x, double *f)
+{
+    m->time = t;
+    set_states(m, x);
+    s->n_evals++;
+    if (sl_rt_evaluate(m)) return -1;
+    if (f) get_derivatives(m, f);
+    return 0;
+}
+
+static void dense(const SLSolver *s, double theta, double *x)
+{
+    int i;
+    double th1 = 1.0 - theta;
+    for (i = 0; i < NX; i++)
+        x[i] = s->cont[0][i] + theta * (s->cont[1][i] + th1 * (s->cont[2][i]
+               + theta * (s->cont[3][i] + th1 * s->cont[4][i])));
+    (void)x; (void)th1;
+}
+
+/* Relation k is true iff its indicator is > 0.  An indicator has crossed
+ * between zref (step start) and z if its sign class (z > 0) changed AND the
+ * new class disagrees with the frozen relation, i.e. the relation would
+ * change.  The second condition suppresses spurious events when a relation
+ * was switched at an instant where its indicator is exactly 0 (e.g.
+ * time >= T switched by a time event at T, z = time - T). */
+static int crossed(const SLModel *m, const double *zref, const double *z)
+{
+    int k;
+    for (k = 0; k < NZ; k++) {
+        int p = z[k] > 0.0;
+        if ((zref[k] > 0.0) != p && p != (m->rel[k] != 0)) return 1;
+    }
+    (void)m; (void)zref; (void)z;
+    return 0;
+}
+
+static void copy_z(double *dst, const double *src)
+{
+    if (NZ > 0) memcpy(dst, src, sizeof(double) * (size_t)NZ);
+}
+
+static void copy_x(double *dst, const double *src)
+{
+    if (NX > 0) memcpy(dst, src, sizeof(double) * (size_t)NX);
+}
+
+void sl_solver_init(SLSolver *s, double rtol)
+{
+    memset(s, 0, sizeof(*s));
+    if (!(rtol > 0.0)) rtol = 1e-6;
+    if (rtol < 1e-13) rtol = 1e-13;
+    s->rtol = rtol;
+    s->atol = rtol * SL_ATOL_SCALE;
+    s->h = 0.0;
+    s->last_event_time = -DBL_MAX;
+}
+
+/* Initial step size (Hairer, Norsett, Wanner, Solving ODE I, II.4), limited
+ * to hmax.  Uses one extra evaluation at t + h0 <= t + hmax. */
+static int initial_step(SLSolver *s, SLModel *m, double t, double hmax, double *h_out)
+{
+    int i;
+    double dnf = 0.0, dny = 0.0, der2 = 0.0, h, h1, der12;
+    if (NX == 0) { *h_out = hmax; return 0; }
+    for (i = 0; i < NX; i++) {
+        double sk = s->atol + s->rtol * fabs(s->x0[i]);
+        dnf += (s->k[0][i] / sk) * (s->k[0][i] / sk);
+        dny += (s->x0[i] / sk) * (s->x0[i] / sk);
+    }
+    if (dnf <= 1e-10 || dny <= 1e-10) h = 1e-6;
+    else h = 0.01 * sqrt(dny / dnf);
+    if (h > hmax) h = hmax;
+    for (i = 0; i < NX; i++) s->xt[i] = s->x0[i] + h * s->k[0][i];
+    if (eval_at(s, m, t + h, s->xt, s->k[1])) return -1;
+    for (i = 0; i < NX; i++) {
+        double sk = s->atol + s->rtol * fabs(s->x0[i]);
+        double d = (s->k[1][i] - s->k[0][i]) / sk;
+        der2 += d * d;
+    }
+    der2 = sqrt(der2) / h;
+    der12 = fmax(der2, sqrt(dnf));
+    if (der12 <= 1e-15) h1 = fmax(1e-6, h * 1e-3);
+    else h1 = pow(0.01 / der12, 0.2);
+    h = fmin(100.0 * h, h1);
+    if (h > hmax) h = hmax;
+    *h_out = h;
+    return 0;
+}
+
+/* One Dormand-Prince step from (t, x0) with k[0] = f(t, x0) to t1 = t + h.
+ * Leaves x1, k[1..6] and the model evaluated at (t1, x1).  Returns the error
+ * norm in *err, or -1 on evaluation failure. */
+static int dopri_step(SLSolver *s, SLModel *m, double t, double h, double t1, double *err)
+{
+    int i;
+    double (*k)[SL_DIM(NX)] = s->k;
+    double *x0 = s->x0, *xt = s->xt, *x1 = s->x1;
+    double sum = 0.0;
+
+    for (i = 0; i < NX; i++) xt[i] = x0[i] + h * A21 * k[0][i];
+    if (eval_at(s, m, t + C2 * h, xt, k[1])) return -1;
+    for (i = 0; i < NX; i++) xt[i] = x0[i] + h * (A31 * k[0][i] + A32 * k[1][i]);
+    if (eval_at(s, m, t + C3 * h, xt, k[2])) return -1;
+    for (i = 0; i < NX; i++) xt[i] = x0[i] + h * (A41 * k[0][i] + A42 * k[1][i] + A43 * k[2][i]);
+    if (eval_at(s, m, t + C4 * h, xt, k[3])) return -1;
+    for (i = 0; i < NX; i++)
+        xt[i] = x0[i] + h * (A51 * k[0][i] + A52 * k[1][i] + A53 * k[2][i] + A54 * k[3][i]);
+    if (eval_at(s, m, t + C5 * h, xt, k[4])) return -1;
+    for (i = 0; i < NX; i++)
+        xt[i] = x0[i] + h * (A61 * k[0][i] + A62 * k[1][i] + A63 * k[2][i] + A64 * k[3][i]
+                             + A65 * k[4][i]);
+    if (eval_at(s, m, t1, xt, k[5])) return -1;
+    for (i = 0; i < NX; i++)
+        x1[i] = x0[i] + h * (A71 * k[0][i] + A73 * k[2][i] + A74 * k[3][i] + A75 * k[4][i]
+                             + A76 * k[5][i]);
+    if (eval_at(s, m, t1, x1, k[6])) return -1;
+
+    for (i = 0; i < NX; i++) {
+        double e = h * (E1 * k[0][i] + E3 * k[2][i] + E4 * k[3][i] + E5 * k[4][i]
+                        + E6 * k[5][i] + E7 * k[6][i]);
+        double sk = s->atol + s->rtol * fmax(fabs(x0[i]), fabs(x1[i]));
+        sum += (e / sk) * (e / sk);
+    }
+    *err = NX > 0 ? sqrt(sum / NX) : 0.0;
+    if (!(*err == *err)) *err = 1e10; /* NaN guard (cannot normally happen) */
+    return 0;
+}
+
+static void dense_coefficients(SLSolver *s, double h)
+{
+    int i;
+    double (*k)[SL_DIM(NX)] = s->k;
+    for (i = 0; i < NX; i++) {
+        double ydiff = s->x1[i] - s->x0[i];
+        double bspl = h * k[0][i] - ydiff;
+        s->cont[0][i] = s->x0[i];
+        s->cont[1][i] = ydiff;
+        s->cont[2][i] = bspl;
+        s->cont[3][i] = ydiff - h * k[6][i] - bspl;
+        s->cont[4][i] = h * (D1 * k[0][i] + D3 * k[2][i] + D4 * k[3][i] + D5 * k[4][i]
+                             + D6 * k[5][i] + D7 * k[6][i]);
+    }
+}
+
+/* Locate the earliest indicator crossing in (t0, t1] on the dense output.
+ * On entry z0 = indicators at t0 (reference), z1 = at t1 (crossed).
+ * Bracket [a, b]: no crossing at a, crossing at b.  Safeguarded secant on
+ * the earliest crossing indicator, with bisection whenever the same end is
+ * kept twice in a row (Illinois-type safeguard).  Returns *tev = b. */
+static int locate_event(SLSolver *s, SLModel *m, double t0, double h, double t1, double *tev)
+{
+    double a = t0, b = t1;
+    double za[SL_DIM(NZ)], zb[SL_DIM(NZ)];
+    double tol = fmax(SL_EVENT_TOL, 8.0 * DBL_EPSILON * fmax(fabs(t0), fabs(t1)));
+    int kept_a = 0, kept_b = 0, iter;
+
+    copy_z(za, s->z0);
+    copy_z(zb, s->z1);
+    for (iter = 0; iter < 500 && b - a > tol; iter++) {
+        double w = b - a, tc = b;
+        int k, changed;
+        if (kept_a >= 2 || kept_b >= 2) {
+            tc = a + 0.5 * w;
+            kept_a = kept_b = 0;
+        } else {
+            for (k = 0; k < NZ; k++) {
+                int p = zb[k] > 0.0;
+                if ((s->z0[k] > 0.0) != p && p != (m->rel[k] != 0)) {
+                    double d = za[k] - zb[k];
+                    double tk = (d != 0.0) ? a + w * (za[k] / d) : a + 0.5 * w;
+                    if (tk < tc) tc = tk;
+                }
+            }
+        }
+        /* keep the trial point strictly inside, at least tol/2 from the ends,
+         * so that a good secant estimate closes the bracket from both sides */
+        if (tc < a + 0.45 * tol) tc = a + 0.45 * tol;
+        if (tc > b - 0.45 * tol) tc = b - 0.45 * tol;
+        if (!(tc > a && tc < b)) tc = a + 0.5 * w; /* NaN or degenerate */
+        dense(s, (tc - t0) / h, s->xt);
+        if (eval_at(s, m, tc, s->xt, NULL)) return -1;
+        model_event_indicators(m, s->zt);
+        changed = crossed(m, s->z0, s->zt);
+        if (changed) { b = tc; copy_z(zb, s->zt); kept_a++; kept_b = 0; }
+        else         { a = tc; copy_z(za, s->zt); kept_b++; kept_a = 0; }
+    }
+    *tev = b;
+    (void)za; (void)zb;
+    return 0;
+}
+
+/* Bookkeeping shared by state and time events; returns -1 on chattering. */
+static int count_event(SLSolver *s, SLModel *m, double t)
+{
+    if (fabs(t - s->last_event_time) <= SL_SAME_TIME_EPS * fmax(1.0, fabs(t))) {
+        if (++s->same_time_events > SL_MAX_SAME_TIME_EVENTS) {
+            sl_log_error(m, "event chattering at t=%.17g: more than %d consecutive events "
+                         "without time advancing", t, SL_MAX_SAME_TIME_EVENTS);
+            return -1;
+        }
+    } else {
+        s->same_time_events = 0;
+    }
+    s->last_event_time = t;
+    return 0;
+}
+
+/* After an event at the current model point: event iteration, then
+ * reload x0, k[0], z0 from the model. */
+static int restart_after_event(SLSolver *s, SLModel *m)
+{
+    if (sl_rt_event_iteration(m) < 0) return -1;
+    get_states(m, s->x0);
+    get_derivatives(m, s->k[0]);
+    model_event_indicators(m, s->z0);
+    return 0;
+}
+
+int sl_solver_integrate(SLSolver *s, SLModel *m, double t_end)
+{
+    double t = m->time, t_next, hmin;
+    long steps = 0;
+    int last_rejected = 0;
+    int nchanged;
+
+    /* Fresh start (inputs may have changed): evaluate, bring relations up to
+     * date (an input change may switch a relation), no FSAL reuse. */
+    s->t_ok = t;
+    get_states(m, s->x0);
+    if (eval_at(s, m, t, s->x0, NULL)) return -1;
+    nchanged = sl_rt_event_iteration(m);
+    if (nchanged < 0) return -1;
+    if (nchanged > 0) {
+        sl_rt_log_event(m, "event at t=%.17g (relations changed at start of step)", t);
+        if (count_event(s, m, t)) return -1;
+    }
+    get_states(m, s->x0);
+    get_derivatives(m, s->k[0]);
+    model_event_indicators(m, s->z0);
+    t_next = model_next_time_event(m);
+
+    while (t < t_end) {
+        double t_stop = t_end, h, h_unclipped, t1, err = 0.0, fac;
+        int clipped = 0, time_event = 0;
+
+        if (t_next > t && t_next <= t_end) { t_stop = t_next; time_event = 1; }
+
+        if (s->h <= 0.0) {
+            if (initial_step(s, m, t, t_stop - t, &s->h)) return -1;
+        }
+        h = h_unclipped = s->h;
+        if (t + h * (1.0 + 1e-9) >= t_stop) { h = t_stop - t; clipped = 1; }
+        t1 = clipped ? t_stop : t + h;
+        h = t1 - t;
+
+        if (++steps > SL_MAX_STEPS) {
+            sl_log_error(m, "solver: more than %ld steps between t=%.17g and t=%.17g "
+                         "(now at t=%.17g, h=%g)", (long)SL_MAX_STEPS, m->time, t_end, t, h);
+            return -1;
+        }
+
+        if (dopri_step(s, m, t, h, t1, &err)) return -1;
+        fac = (err > 0.0) ? SAFETY * pow(err, -0.2) : FAC_MAX;
+
+        if (err > 1.0) {   /* reject */
+            s->n_rejected++;
+            last_rejected = 1;
+            s->h = h * fmax(FAC_MIN, fmin(1.0, fac));
+            hmin = 16.0 * DBL_EPSILON * fmax(1.0, fabs(t));
+            if (s->h < hmin) {
+                sl_log_error(m, "solver: step size underflow at t=%.17g (h=%g, error norm %g)",
+                             t, s->h, err);
+                return -1;
+            }
+            continue;
+        }
+
+        /* accepted step */
+        s->n_steps++;
+        {
+            double hnew = h * fmax(FAC_MIN, fmin(last_rejected ? 1.0 : FAC_MAX, fac));
+            if (clipped && hnew < h_unclipped) hnew = h_unclipped;
+            s->h = hnew;
+        }
+        last_rejected = 0;
+        model_event_indicators(m, s->z1);   /* model is at (t1, x1) */
+
+        if (NZ > 0 && crossed(m, s->z0, s->z1)) {
+            double tev;
+            dense_coefficients(s, h);
+            if (locate_event(s, m, t, h, t1, &tev)) return -1;
+            dense(s, (tev - t) / h, s->xt);
+            if (tev == t1) copy_x(s->xt, s->x1);
+            if (eval_at(s, m, tev, s->xt, NULL)) return -1;
+            s->n_state_events++;
+            sl_rt_log_event(m, "state event at t=%.17g (step [%.17g, %.17g])", tev, t, t1);
+            if (count_event(s, m, tev)) return -1;
+            if (restart_after_event(s, m)) return -1;
+            t = tev;
+            s->t_ok = t;
+            t_next = model_next_time_event(m);
+            continue;
+        }
+
+        /* no state event: FSAL */
+        t = t1;
+        s->t_ok = t;
+        copy_x(s->x0, s->x1);
+        copy_x(s->k[0], s->k[6]);
+        copy_z(s->z0, s->z1);
+        if (clipped && time_event && t1 == t_stop) {
+            s->n_time_events++;
+            sl_rt_log_event(m, "time event at t=%.17g", t);
+            if (count_event(s, m, t)) return -1;
+            if (restart_after_event(s, m)) return -1;
+            t_next = model_next_time_event(m);
+        }
+    }
+    m->time = t_end;
+    return 0;
+}

@@ -1,0 +1,97 @@
+/* servolab runtime: embedded ODE solver for Co-Simulation.
+ *
+ * Method (compile-time selection through SL_SOLVER; only one so far):
+ *   SL_SOLVER_DOPRI5  explicit Dormand-Prince 5(4), FSAL, local extrapolation,
+ *                     error-controlled step size, 4th-order dense output
+ *                     (used for event location).
+ *
+ * Tolerances: rtol is the relative tolerance from fmi2SetupExperiment (or
+ * DEFAULT_TOLERANCE).  The absolute tolerance of every state is
+ *   atol = rtol * SL_ATOL_SCALE
+ * (default SL_ATOL_SCALE = 1e-2, i.e. states are assumed to have a nominal
+ * magnitude around 1 and values below 1e-2 are controlled absolutely).  The
+ * weighted RMS norm  sqrt(mean((err_i / (atol + rtol*max(|x0_i|,|x1_i|)))^2))
+ * must be <= 1 for a step to be accepted.
+ *
+ * Event location: after each accepted step the event indicators at the step
+ * start and end are compared (a relation is true iff its indicator is > 0,
+ * so a change of (z > 0) is a crossing; this treats zero -> nonzero
+ * transitions correctly; a change towards the value the frozen relation
+ * already has is ignored, see crossed() in solver.c).  The earliest crossing is located on the dense
+ * output by a safeguarded secant/bisection iteration to a bracket of width
+ * <= SL_EVENT_TOL (default 1e-10 s, relaxed only where double precision of
+ * the time value makes it impossible); the state is set at the right end of
+ * the bracket (where the indicator has changed) and an event iteration is
+ * performed.  Time events (model_next_time_event) are stepped to exactly.
+ */
+#ifndef SERVOLAB_SOLVER_H
+#define SERVOLAB_SOLVER_H
+
+#include "model.h"
+
+#define SL_SOLVER_DOPRI5 1
+#ifndef SL_SOLVER
+#define SL_SOLVER SL_SOLVER_DOPRI5
+#endif
+#if SL_SOLVER != SL_SOLVER_DOPRI5
+#error "unknown SL_SOLVER"
+#endif
+
+#ifndef SL_ATOL_SCALE
+#define SL_ATOL_SCALE 1e-2
+#endif
+#ifndef SL_EVENT_TOL
+#define SL_EVENT_TOL 1e-10
+#endif
+#ifndef SL_MAX_STEPS          /* accepted + rejected steps per integrate call */
+#define SL_MAX_STEPS 1000000L
+#endif
+#ifndef SL_MAX_EVENT_ITER     /* relation-update iterations at one event */
+#define SL_MAX_EVENT_ITER 100
+#endif
+#ifndef SL_MAX_SAME_TIME_EVENTS /* consecutive events without time advancing */
+#define SL_MAX_SAME_TIME_EVENTS 1000
+#endif
+#define SL_SAME_TIME_EPS 1e-12
+
+typedef struct SLSolver {
+    double rtol, atol;
+    double h;               /* step size suggestion kept across calls; 0 = none */
+    double t_ok;            /* last time reached with an accepted, consistent state */
+    /* statistics (cumulative since instantiation/reset) */
+    long n_steps, n_rejected, n_evals, n_state_events, n_time_events;
+    /* chattering guard */
+    double last_event_time;
+    long same_time_events;
+    /* work arrays */
+    double x0[SL_DIM(NX)], x1[SL_DIM(NX)], xt[SL_DIM(NX)];
+    double k[7][SL_DIM(NX)];
+    double cont[5][SL_DIM(NX)];   /* dense output coefficients */
+    double z0[SL_DIM(NZ)], z1[SL_DIM(NZ)], zt[SL_DIM(NZ)];
+} SLSolver;
+
+/* Reset statistics and step-size memory. */
+void sl_solver_init(SLSolver *s, double rtol);
+
+/* Integrate the model from m->time to exactly t_end, handling state and time
+ * events.  On return m->time == t_end and r is evaluated there (unless an
+ * error occurred; then m->time is the last time reached and the error has
+ * been logged).  Returns 0 on success. */
+int sl_solver_integrate(SLSolver *s, SLModel *m, double t_end);
+
+/* Provided by fmi2.c --------------------------------------------------- */
+/* model_evaluate + failure / NaN / Inf check (logs).  0 on success. */
+int sl_rt_evaluate(SLModel *m);
+/* Event iteration at the current time: model_update_relations, re-evaluate,
+ * until no relation changes (logs, errors on chattering).  Expects r to be
+ * evaluated on entry; on success r is evaluated with the final relations.
+ * Returns 0 on success. */
+int sl_rt_event_iteration(SLModel *m);
+/* Debug message of category logEvents (only if enabled). */
+void sl_rt_log_event(SLModel *m, const char *fmt, ...)
+#if defined(__GNUC__)
+    __attribute__((format(printf, 2, 3)))
+#endif
+    ;
+
+#endif
