@@ -91,7 +91,8 @@ def _alias_of(residual, variables, known, der_of, differentiated):
         return None
     if residual.has(TIME) or residual.has(sympy.Piecewise):
         return None
-    unknowns.sort(key=lambda s: _keep_score(variables[s], differentiated))
+    # free_symbols is a set: break ties by name so the result does not depend on hashing
+    unknowns.sort(key=lambda s: (_keep_score(variables[s], differentiated), s.name))
     coeffs = {}
     for s in unknowns:
         c = sympy.diff(residual, s)
@@ -107,8 +108,8 @@ def _alias_of(residual, variables, known, der_of, differentiated):
         if var.kind == "input":
             continue
         others = [s for s in unknowns if s != target]
-        if any(target in differentiated and s not in der_of for s in others):
-            continue  # der(target) would need the derivative of an input
+        if target in differentiated and (not others or any(s not in der_of for s in others)):
+            continue  # a state is no constant, and der(target) must not need der(input)
         if any(variables[s].type != var.type for s in others):
             continue
         sign = _numeric_unit(coeffs[target])

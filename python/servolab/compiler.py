@@ -144,7 +144,7 @@ def compile_flat_model(flat, identifier):
     calculated = {v.symbol: v.binding for v in params
                   if v.binding is not None and _number(v.binding) is None}
     for s, e in calculated.items():
-        bad = [x for x in e.free_symbols if x not in param_syms]
+        bad = sorted((x for x in e.free_symbols if x not in param_syms), key=str)
         if bad:
             raise ModelError(f"binding of parameter '{s}' uses non-parameter '{bad[0]}'", location_of.get(s))
     known = set(param_syms) | {TIME}

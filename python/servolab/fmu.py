@@ -94,13 +94,23 @@ def generate_sources(model, guid_seed=""):
 
 def _compile(sources_dir, c_files, output):
     cc = _find_compiler()
-    cmd = [cc, "-std=c99", "-O2", "-fPIC", "-shared", "-I.", "-o", str(output)] + list(c_files) + ["-lm"]
-    try:
-        proc = subprocess.run(cmd, cwd=sources_dir, capture_output=True, text=True)
-    except OSError as exc:
-        raise ToolchainError(f"cannot run the C compiler {cc}: {exc}") from None
-    if proc.returncode != 0:
-        raise ToolchainError(f"C compiler failed ({cc}):\n{proc.stderr.strip()[:4000]}")
+    # Object files get fixed names and no build-id is written, so the same
+    # sources link to a byte-identical library; only the fmi2 API is exported.
+    flags = ["-std=c99", "-O2", "-fPIC", "-fvisibility=hidden", "-I."]
+    objects = []
+    commands = []
+    for c_file in c_files:
+        obj = Path(c_file).with_suffix(".o").name
+        commands.append([cc, *flags, "-c", c_file, "-o", obj])
+        objects.append(obj)
+    commands.append([cc, "-shared", "-Wl,--build-id=none", "-o", str(output), *objects, "-lm"])
+    for cmd in commands:
+        try:
+            proc = subprocess.run(cmd, cwd=sources_dir, capture_output=True, text=True)
+        except OSError as exc:
+            raise ToolchainError(f"cannot run the C compiler {cc}: {exc}") from None
+        if proc.returncode != 0:
+            raise ToolchainError(f"C compiler failed ({' '.join(cmd[:1] + cmd[-3:])}):\n{proc.stderr.strip()[:4000]}")
 
 
 def build_fmu(path, model, out_dir, *, stamp=None):

@@ -56,7 +56,7 @@ class _Sources:
             return None
         path, _, starts = self._files[span["source"]]
         line = int(np.searchsorted(starts, span["start"], side="right"))
-        return SourceLocation(os.path.basename(path) if not os.path.isabs(path) else path, line)
+        return SourceLocation(path, line)
 
     def texts(self):
         return [(path, text) for path, text, _ in self._files.values()]
@@ -421,39 +421,62 @@ def _experiment_annotation(texts, model_name):
 
 
 def _parse_rumoca_message(text):
-    """(message, SourceLocation or None) from a rumoca diagnostic text."""
-    m = re.search(r"([\w./\\-]+\.mo):(\d+)(?::\d+)?", text)
+    """(message, SourceLocation or None) from a rumoca error or diagnostic text."""
+    m = re.search(r"([^\s\[\]]+\.mo):(\d+)(?::\d+)?", text)
     loc = SourceLocation(m.group(1), int(m.group(2))) if m else None
     lines = [ln.strip() for ln in text.strip().splitlines() if ln.strip()]
-    first = lines[0] if lines else text
-    first = re.sub(r"^(error(\[[^\]]*\])?:\s*)", "", first)
+    marked = [ln.lstrip("×").strip() for ln in lines if ln.startswith("×")]
+    first = marked[0] if marked else (lines[0] if lines else text)
+    first = re.sub(r"^\S+ could not be compiled: ", "", first)
+    first = re.sub(r"^todae failed: \S+ failed in ToDae: ", "", first)
     return first, loc
+
+
+def _line_of(path, pattern):
+    """SourceLocation of the first line of `path` matching the regex `pattern`, else None."""
+    try:
+        for number, line in enumerate(Path(path).read_text().splitlines(), 1):
+            if re.search(pattern, line):
+                return SourceLocation(str(path), number)
+    except OSError:
+        pass
+    return None
+
+
+def _candidate_files(path):
+    folder = Path(path).parent
+    return [Path(path)] + sorted(p for p in folder.rglob("*.mo") if p != Path(path))
 
 
 def _compile(path, model):
     import rumoca
 
-    path = Path(path)
     session = rumoca.Session()
     try:
-        compiled = session.load(str(path), model=model)
+        return session.load(str(path), model=model)
     except rumoca.RumocaError as exc:
-        message = str(exc)
-        location = None
+        raw = str(exc)
+    message, location = _parse_rumoca_message(raw)
+    if location is None:
         try:
             for diag in rumoca.validate(str(path), model=model) or []:
-                rendered = str(getattr(diag, "message", diag))
-                msg, location = _parse_rumoca_message(rendered)
-                if location:
-                    message = msg
+                msg, loc = _parse_rumoca_message(str(diag.message))
+                if loc is not None:
+                    message, location = msg, loc
                     break
-        except Exception:  # validate is only used to find a line number
+        except rumoca.RumocaError:  # validate only serves to find a line number
             pass
-        if location is None:
-            message, location = _parse_rumoca_message(message)
-        message = re.sub(r"^todae failed: \S+ failed in ToDae: ", "", message)
-        raise ModelError(message, location or str(path)) from None
-    return compiled
+    if location is None:
+        # rumoca names the class but not the line: find where it is used
+        quoted = re.search(r"'([^']+)'", message)
+        short = model.rsplit(".", 1)[-1]
+        pattern = (r"\b" + re.escape(quoted.group(1)) + r"\b" if quoted
+                   else r"\b(model|block|class)\s+" + re.escape(short) + r"\b")
+        for candidate in _candidate_files(path):
+            location = _line_of(candidate, pattern)
+            if location:
+                break
+    raise ModelError(message, location or str(path))
 
 
 def load_flat_model(path, model):
@@ -503,7 +526,8 @@ def load_flat_model(path, model):
                 "event_actions": "when-equations / reinit", "clocks": "synchronous clocks",
                 "previous_values": "pre()", "delays": "delay()",
                 "model_event_transactions": "when-equations"}
-        raise UnsupportedError(f"{what[unsupported[0]]} are not supported (model {model})")
+        where = sources.location(_first_provenance(storage[unsupported[0]]))
+        raise UnsupportedError(f"{what[unsupported[0]]} are not supported (model {model})", where)
 
     # Declare symbols first: expressions refer to variables by index.
     rumoca_vars = storage["variables"]
@@ -621,6 +645,23 @@ def load_flat_model(path, model):
 
     flat.relations = list(tr.relation_symbols.values())
     return flat
+
+
+def _first_provenance(obj):
+    """The first provenance record with a source span inside a rumoca structure."""
+    if isinstance(obj, dict):
+        if "span" in obj and isinstance(obj["span"], dict):
+            return obj
+        items = obj.values()
+    elif isinstance(obj, list):
+        items = obj
+    else:
+        return None
+    for item in items:
+        found = _first_provenance(item)
+        if found is not None:
+            return found
+    return None
 
 
 def _add_residual(flat, value, loc):

@@ -17,7 +17,7 @@ import sympy
 
 from .errors import StructureError, UnsupportedError
 from .flatmodel import TIME, Equation
-from .structure import augment
+from .structure import augment, maximum_matching
 
 __all__ = ["reduce_index", "IndexReduced"]
 
@@ -92,6 +92,7 @@ def reduce_index(equations, unknowns, derivative_of, known_in_time, keep_score):
     def incidence_of(expr):
         return sorted({index_of[s] for s in expr.free_symbols if s in index_of})
 
+    _check_regular(equations, unknowns, derivative_of)
     incidence = [incidence_of(e.residual) for e in equations]
     differentiated = {}  # equation index -> index of its derivative
     var_to_eq = {}
@@ -127,8 +128,11 @@ def reduce_index(equations, unknowns, derivative_of, known_in_time, keep_score):
             colored_eqs, colored_vars = set(), set()
             if augment(k, incidence, var_to_eq, highest, colored_eqs, colored_vars):
                 break
+            if not incidence[k]:
+                raise StructureError(f"equation 0 = {equations[k].residual} has no unknowns left: "
+                                     "it is redundant or over-determines the model", equations[k].location)
             if max(equations[e].order for e in colored_eqs) >= _MAX_DIFFERENTIATIONS:
-                names = ", ".join(sorted(variables[v].name for v in colored_vars)) or "none"
+                names = ", ".join(sorted(variables[v].name for v in colored_vars))
                 raise StructureError(
                     f"structurally singular equations (0 = {equations[k].residual}); "
                     f"they cannot determine the unknowns {names}", equations[k].location)
@@ -155,6 +159,30 @@ def reduce_index(equations, unknowns, derivative_of, known_in_time, keep_score):
     solved = [s for s in solved if s in used or s in set(derivative[x] for x in states)]
     return IndexReduced(equations, states, {x: derivative[x] for x in states}, solved,
                         [d for d in variables if d in dummies])
+
+
+def _check_regular(equations, unknowns, derivative_of):
+    """Pantelides terminates iff equations and variables match when x and der(x) count as one."""
+    base = {}
+    for s in unknowns:
+        base[s] = s
+    for d, x in derivative_of.items():
+        base[d] = base.get(x, x)
+    names = sorted(set(base.values()), key=lambda s: s.name)
+    index_of = {s: i for i, s in enumerate(names)}
+    incidence = [sorted({index_of[base[s]] for s in e.residual.free_symbols if s in base}) for e in equations]
+    var_to_eq, unmatched = maximum_matching(incidence)
+    if unmatched or len(var_to_eq) < len(names):
+        free = [names[v] for v in range(len(names)) if v not in var_to_eq]
+        parts = []
+        if free:
+            parts.append("no equation determines " + ", ".join(s.name for s in free[:10]))
+        if unmatched:
+            parts.append("over-determined: " + "; ".join(
+                f"0 = {equations[e].residual}" + (f" ({equations[e].location})" if equations[e].location else "")
+                for e in unmatched[:5]))
+        where = equations[unmatched[0]].location if unmatched else None
+        raise StructureError("structurally singular model: " + "; ".join(parts), where)
 
 
 def _select_dummies(equations, differentiated, variables, derivative, integral, index_of, keep_score):

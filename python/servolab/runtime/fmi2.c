@@ -479,6 +479,12 @@ fmi2Status fmi2ExitInitializationMode(fmi2Component comp)
 fmi2Status fmi2Terminate(fmi2Component comp)
 {
     CHECK_STATE("fmi2Terminate", MASK_TERMINATE);
+    if (c->type == fmi2CoSimulation) {
+        const SLSolver *s = &c->d.solver;
+        log_msg(c, fmi2OK, LOG_ALL, "solver statistics at t=%.17g: %ld steps, %ld rejected, "
+                "%ld evaluations, %ld state events, %ld time events", c->d.m.time, s->n_steps,
+                s->n_rejected, s->n_evals, s->n_state_events, s->n_time_events);
+    }
     c->d.state = ST_TERMINATED;
     return fmi2OK;
 }
@@ -975,6 +981,7 @@ fmi2Status fmi2DoStep(fmi2Component comp, fmi2Real currentCommunicationPoint,
     }
     if (sl_solver_integrate(&c->d.solver, m, t_end)) {
         c->d.last_successful_time = c->d.solver.t_ok;
+        c->d.dirty = 1;
         return fail(c);
     }
     m->time = t_end;

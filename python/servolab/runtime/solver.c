@@ -269,10 +269,11 @@ static int locate_event(SLSolver *s, SLModel *m, double t0, double h, double t1,
 /* Bookkeeping shared by state and time events; returns -1 on chattering. */
 static int count_event(SLSolver *s, SLModel *m, double t)
 {
-    if (fabs(t - s->last_event_time) <= SL_SAME_TIME_EPS * fmax(1.0, fabs(t))) {
+    double window = fmax(SL_CHATTER_WINDOW, 64.0 * DBL_EPSILON * fabs(t));
+    if (fabs(t - s->last_event_time) <= window) {
         if (++s->same_time_events > SL_MAX_SAME_TIME_EVENTS) {
             sl_log_error(m, "event chattering at t=%.17g: more than %d consecutive events "
-                         "without time advancing", t, SL_MAX_SAME_TIME_EVENTS);
+                         "less than %g s apart", t, SL_MAX_SAME_TIME_EVENTS, window);
             return -1;
         }
     } else {
@@ -293,7 +294,7 @@ static int restart_after_event(SLSolver *s, SLModel *m)
     return 0;
 }
 
-int sl_solver_integrate(SLSolver *s, SLModel *m, double t_end)
+static int integrate(SLSolver *s, SLModel *m, double t_end)
 {
     double t = m->time, t_next, hmin;
     long steps = 0;
@@ -356,7 +357,9 @@ int sl_solver_integrate(SLSolver *s, SLModel *m, double t_end)
         s->n_steps++;
         {
             double hnew = h * fmax(FAC_MIN, fmin(last_rejected ? 1.0 : FAC_MAX, fac));
-            if (clipped && hnew < h_unclipped) hnew = h_unclipped;
+            /* a step shortened to hit t_stop says little about the step size:
+             * keep the earlier suggestion unless the controller allows more */
+            if (clipped && h < 0.9 * h_unclipped && hnew < h_unclipped) hnew = h_unclipped;
             s->h = hnew;
         }
         last_rejected = 0;
@@ -395,4 +398,15 @@ int sl_solver_integrate(SLSolver *s, SLModel *m, double t_end)
     }
     m->time = t_end;
     return 0;
+}
+
+int sl_solver_integrate(SLSolver *s, SLModel *m, double t_end)
+{
+    int rc = integrate(s, m, t_end);
+    if (rc) {
+        /* back to the last accepted, consistent point */
+        m->time = s->t_ok;
+        set_states(m, s->x0);
+    }
+    return rc;
 }

@@ -49,10 +49,17 @@
 #ifndef SL_MAX_EVENT_ITER     /* relation-update iterations at one event */
 #define SL_MAX_EVENT_ITER 100
 #endif
-#ifndef SL_MAX_SAME_TIME_EVENTS /* consecutive events without time advancing */
+#ifndef SL_MAX_SAME_TIME_EVENTS /* consecutive events (nearly) at the same time */
 #define SL_MAX_SAME_TIME_EVENTS 1000
 #endif
-#define SL_SAME_TIME_EPS 1e-12
+/* Two events closer than this (seconds, widened where double precision of
+ * the time value requires) count as "at the same time" for the chattering
+ * guard.  It is 10x the event bracket SL_EVENT_TOL, so that a sliding-mode
+ * chatter (events about one bracket width apart) is caught as well as
+ * repeated events at exactly the same instant. */
+#ifndef SL_CHATTER_WINDOW
+#define SL_CHATTER_WINDOW (10.0 * SL_EVENT_TOL)
+#endif
 
 typedef struct SLSolver {
     double rtol, atol;
@@ -74,9 +81,9 @@ typedef struct SLSolver {
 void sl_solver_init(SLSolver *s, double rtol);
 
 /* Integrate the model from m->time to exactly t_end, handling state and time
- * events.  On return m->time == t_end and r is evaluated there (unless an
- * error occurred; then m->time is the last time reached and the error has
- * been logged).  Returns 0 on success. */
+ * events.  On return m->time == t_end and r is evaluated there.  On error
+ * (already logged) the time and states are reset to the last accepted point
+ * s->t_ok (r is then not evaluated) and nonzero is returned. */
 int sl_solver_integrate(SLSolver *s, SLModel *m, double t_end);
 
 /* Provided by fmi2.c --------------------------------------------------- */

@@ -1,0 +1,121 @@
+"""``servolab build``: export the plants listed in ``fmus/manifest.toml``.
+
+The manifest lists the models to export::
+
+    [[fmu]]
+    model = "ServoLab.Plants.VoltageDrive"
+    path = "../modelica/ServoLab"      # relative to the manifest
+
+An FMU is rebuilt only when its inputs changed: the Modelica sources under
+``path``, the model name, and servolab's own compiler and runtime.  A hash
+of those inputs is stored in the FMU (``resources/build-inputs.txt``).
+"""
+
+import hashlib
+import tomllib
+import zipfile
+from pathlib import Path
+
+from . import __version__
+from .errors import ModelError
+from .fmu import RUNTIME_DIR, build_fmu, model_identifier
+from .frontend import RUMOCA_VERSION
+
+__all__ = ["build_all", "find_manifest", "read_manifest", "BuildTarget"]
+
+MANIFEST_NAME = "manifest.toml"
+
+
+class BuildTarget:
+    """One FMU to export: the qualified `model` found under `path`."""
+
+    def __init__(self, model, path):
+        self.model = model
+        self.path = Path(path)
+
+    @property
+    def fmu_name(self):
+        return model_identifier(self.model) + ".fmu"
+
+    def __repr__(self):
+        return f"BuildTarget({self.model!r}, {str(self.path)!r})"
+
+
+def find_manifest(start=None):
+    """Find ``fmus/manifest.toml`` in `start` (default: the working directory) or a parent."""
+    here = Path(start or Path.cwd()).resolve()
+    for folder in [here] + list(here.parents):
+        for candidate in (folder / "fmus" / MANIFEST_NAME, folder / MANIFEST_NAME):
+            if candidate.is_file():
+                return candidate
+    raise ModelError(f"no fmus/{MANIFEST_NAME} found in {here} or its parents")
+
+
+def read_manifest(manifest):
+    """The :class:`BuildTarget` list of a manifest file."""
+    manifest = Path(manifest)
+    try:
+        data = tomllib.loads(manifest.read_text())
+    except tomllib.TOMLDecodeError as exc:
+        raise ModelError(f"invalid manifest: {exc}", manifest) from None
+    targets = []
+    for k, entry in enumerate(data.get("fmu", []), 1):
+        if not isinstance(entry, dict) or "model" not in entry or "path" not in entry:
+            raise ModelError(f"entry {k} of [[fmu]] needs 'model' and 'path'", manifest)
+        targets.append(BuildTarget(entry["model"], (manifest.parent / entry["path"]).resolve()))
+    if not targets:
+        raise ModelError("the manifest lists no [[fmu]] entries", manifest)
+    return targets
+
+
+def _inputs_digest(target):
+    digest = hashlib.sha256()
+    digest.update(f"servolab {__version__}\0rumoca {RUMOCA_VERSION}\0{target.model}\0".encode())
+    root = target.path if target.path.is_dir() else target.path.parent
+    for mo in sorted(root.rglob("*")):
+        if mo.is_file() and mo.suffix in (".mo", ".order"):
+            digest.update(str(mo.relative_to(root)).encode() + b"\0" + mo.read_bytes() + b"\0")
+    compiler = Path(__file__).parent
+    for src in sorted(list(compiler.glob("*.py")) + list(RUNTIME_DIR.glob("*.[ch]"))):
+        digest.update(src.name.encode() + b"\0" + src.read_bytes() + b"\0")
+    return digest.hexdigest()
+
+
+def _stored_digest(fmu):
+    try:
+        with zipfile.ZipFile(fmu) as zf:
+            return zf.read("resources/build-inputs.txt").decode()
+    except (OSError, KeyError, zipfile.BadZipFile):
+        return None
+
+
+def build_all(manifest=None, force=False, log=print):
+    """Build every FMU of the manifest next to it, skipping those that are up to date.
+
+    Parameters
+    ----------
+    manifest : str or pathlib.Path, optional
+        The manifest; found with :func:`find_manifest` if omitted.
+    force : bool
+        Rebuild even if the inputs did not change.
+    log : callable
+        Receives one line per FMU.
+
+    Returns
+    -------
+    list of pathlib.Path
+        The FMUs (built or up to date).
+    """
+    manifest = Path(manifest) if manifest else find_manifest()
+    out_dir = manifest.parent
+    paths = []
+    for target in read_manifest(manifest):
+        fmu = out_dir / target.fmu_name
+        digest = _inputs_digest(target)
+        if not force and fmu.exists() and _stored_digest(fmu) == digest:
+            log(f"{fmu} is up to date")
+        else:
+            build_fmu(target.path, target.model, out_dir, stamp=digest)
+            log(f"built {fmu}")
+        paths.append(fmu)
+    return paths

@@ -1,0 +1,94 @@
+"""`servolab build`: manifest builds, incremental rebuilds, deterministic FMUs."""
+
+import os
+import shutil
+import subprocess
+import sys
+import zipfile
+from pathlib import Path
+
+from fmpy.validation import validate_fmu
+
+import servolab
+from servolab.build import build_all
+
+ROOT = Path(__file__).resolve().parents[1]
+LIBRARY = ROOT / "modelica" / "ServoLab"
+
+
+def _build_in_subprocess(out_dir, seed):
+    code = ("import sys, servolab; servolab.build_fmu(sys.argv[1], 'ServoLab.Plants.VoltageDrive', sys.argv[2])")
+    env = dict(os.environ, PYTHONHASHSEED=str(seed))
+    subprocess.run([sys.executable, "-c", code, str(LIBRARY), str(out_dir)], check=True, env=env, timeout=300)
+    return out_dir / "VoltageDrive.fmu"
+
+
+def test_same_sources_give_identical_fmus(tmp_path):
+    # different hash seeds change set/dict iteration orders inside Python
+    a = _build_in_subprocess(tmp_path / "a", 1)
+    b = _build_in_subprocess(tmp_path / "b", 2)
+    with zipfile.ZipFile(a) as za, zipfile.ZipFile(b) as zb:
+        assert za.namelist() == zb.namelist()
+        for name in za.namelist():
+            assert za.read(name) == zb.read(name), name
+    assert a.read_bytes() == b.read_bytes()
+
+
+def test_fmu_layout(tmp_path):
+    fmu = servolab.build_fmu(LIBRARY, "ServoLab.Plants.VoltageDrive", tmp_path)
+    assert fmu == tmp_path / "VoltageDrive.fmu"
+    with zipfile.ZipFile(fmu) as zf:
+        names = set(zf.namelist())
+    assert {"modelDescription.xml", "binaries/linux64/VoltageDrive.so", "sources/model.c", "sources/config.h",
+            "sources/fmi2.c", "sources/fmi2Functions.h"} <= names
+    assert validate_fmu(str(fmu)) == []
+
+
+def test_sources_compile_elsewhere(tmp_path):
+    """sources/ alone rebuild a working library, as users on other platforms do (fmpy + CMake)."""
+    from fmpy import simulate_fmu
+    from fmpy.build import build_platform_binary
+
+    fmu = servolab.build_fmu(ROOT / "tests" / "models" / "Aliases.mo", "Aliases", tmp_path)
+    unzipped = tmp_path / "unzipped"
+    with zipfile.ZipFile(fmu) as zf:
+        zf.extractall(unzipped)
+    shutil.rmtree(unzipped / "binaries")
+    (tmp_path / "cmake-build").mkdir()
+    build_platform_binary(unzipped, build_dir=tmp_path / "cmake-build")
+    assert (unzipped / "binaries" / "linux64" / "Aliases.so").is_file()
+    result = simulate_fmu(str(unzipped), fmi_type="CoSimulation", stop_time=2.0, output_interval=0.5,
+                          output=["y1"])
+    reference = simulate_fmu(str(fmu), fmi_type="CoSimulation", stop_time=2.0, output_interval=0.5,
+                             output=["y1"])
+    assert (result["y1"] == reference["y1"]).all()
+
+
+def test_manifest_rebuilds_only_on_change(tmp_path):
+    lib = tmp_path / "modelica" / "ServoLab"
+    shutil.copytree(LIBRARY, lib)
+    fmus = tmp_path / "fmus"
+    fmus.mkdir()
+    manifest = fmus / "manifest.toml"
+    manifest.write_text('[[fmu]]\nmodel = "ServoLab.Plants.VoltageDrive"\npath = "../modelica/ServoLab"\n')
+    lines = []
+    [fmu] = build_all(manifest, log=lines.append)
+    assert fmu == fmus / "VoltageDrive.fmu" and lines[-1].startswith("built")
+    first = fmu.read_bytes()
+    build_all(manifest, log=lines.append)
+    assert lines[-1].endswith("up to date")
+    plant = lib / "Plants" / "VoltageDrive.mo"
+    plant.write_text(plant.read_text().replace("parameter SI.Resistance R=1.9", "parameter SI.Resistance R=2.5"))
+    build_all(manifest, log=lines.append)
+    assert lines[-1].startswith("built")
+    assert fmu.read_bytes() != first
+    assert validate_fmu(str(fmu)) == []
+
+
+def test_cli_build_model(tmp_path):
+    proc = subprocess.run([sys.executable, "-m", "servolab", "build", str(LIBRARY), "--model",
+                           "ServoLab.Plants.VoltageDrive", "--out", str(tmp_path)],
+                          capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    assert (tmp_path / "VoltageDrive.fmu").is_file()
+    assert validate_fmu(str(tmp_path / "VoltageDrive.fmu")) == []
