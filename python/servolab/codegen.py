@@ -189,6 +189,19 @@ def generate_model_c(model):
     out.extend(helpers)
     out.append("int model_evaluate(SLModel *m)\n{\n" + "\n".join(evaluate) + "\n    return m->failed;\n}\n")
 
+    body = ["    double expected;"]
+    for sym, start in model.fixed_checks:
+        name = c_string(sym.name)
+        body.append(f"    expected = {c(start)};")
+        body.append(f"    if (fabs(V({vr[sym]}) - expected) > 1e-9 * (1.0 + fabs(expected))) {{\n"
+                    f"        sl_log_error(m, \"start value %s = %.17g (fixed = true) is not consistent with the "
+                    f"states, which give %.17g; set the start values of the states %s instead\", {name}, expected, "
+                    f"V({vr[sym]}), {c_string(', '.join(s.name for s in model.states))});\n"
+                    f"        return 1;\n    }}")
+    body.append("    (void)expected;")
+    body.append("    return 0;")
+    out.append("int model_check_initial_values(SLModel *m)\n{\n" + "\n".join(body) + "\n}\n")
+
     # events
     body = [f"    z[{k}] = {c(rel.indicator)};" for k, rel in enumerate(model.relations)]
     if not body:

@@ -58,6 +58,8 @@ class CompiledModel:
     #: alias assignments run after the steps
     alias_steps: list
     relations: list
+    #: (symbol, start expression) of fixed start values that are not states' (checked at init)
+    fixed_checks: list = field(default_factory=list)
     #: vr -> sorted vrs of states/inputs an output or derivative depends on
     dependencies: dict = field(default_factory=dict)
     #: vr -> sorted vrs of inputs and exact parameters/states an initial unknown depends on
@@ -234,11 +236,14 @@ def compile_flat_model(flat, identifier):
     # aliases may refer to other aliases computed later: order them
     alias_steps = _order_aliases(alias_steps)
 
+    fixed_checks = [(v.symbol, v.start) for v in flat.variables
+                     if v.kind == "continuous" and v.fixed and v.start is not None and v.symbol not in state_set]
+
     model = CompiledModel(
         name=flat.name, identifier=identifier, description=flat.description,
         experiment=dict(flat.experiment), variables=fmi_vars, parameter_steps=parameter_steps,
         states=[by_symbol[x] for x in reduced.states], derivatives=derivative_vrs,
-        steps=steps, alias_steps=alias_steps, relations=flat.relations,
+        steps=steps, alias_steps=alias_steps, relations=flat.relations, fixed_checks=fixed_checks,
         source_files=list(flat.source_files))
     _dependencies(model, relation_syms)
     return model

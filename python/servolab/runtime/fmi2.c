@@ -463,6 +463,7 @@ fmi2Status fmi2ExitInitializationMode(fmi2Component comp)
     if (compute_parameters(c)) return fail(c);
     if (sl_rt_evaluate(m)) return fail(c);
     if (sl_rt_event_iteration(m) < 0) return fail(c);
+    if (model_check_initial_values(m)) return fail(c);
     c->d.dirty = 0;
     c->d.me_event_iter = 0;
     c->d.terminate_flag = 0;

@@ -81,6 +81,12 @@ void model_event_indicators(const SLModel *m, double *z);
  * first) and store it in rel[].  Returns the number of relations that changed. */
 int model_update_relations(SLModel *m);
 
+/* After initialization: check that every variable with a fixed start value
+ * that is not a state (an alias or a dummy state of index reduction) got
+ * that value from the states.  Returns 0, or nonzero after logging which
+ * start value is inconsistent. */
+int model_check_initial_values(SLModel *m);
+
 /* Earliest time event strictly after m->time, or a value >= 1e300 if none. */
 double model_next_time_event(const SLModel *m);
 
