@@ -117,45 +117,48 @@ MODELS = {
         cf=cf_aliases, T=2.0, dt=0.005, cs=0.1,
         params=dict(tau=0.5, k=2.5, x0=1.0),
         vars=["y1", "y2", "y3", "x", "a", "b", "c", "d", "e"],
-        change=dict(tau=0.25, k=1.5, x0=2.0)),
+        change=[dict(tau=0.25, k=1.5, x0=2.0), dict(k=-1.0)]),
     "GearedInertias": dict(
         cf=cf_geared, T=3.0, dt=0.01, cs=0.1,
         params=dict(J1=0.01, J2=0.5, ratio=10.0, d=1.5, T=1.0),
         vars=["w1", "w2", "phi2"],
-        change=dict(ratio=5.0)),
+        change=[dict(ratio=5.0), dict(J1=0.02, J2=0.3, d=0.7, T=-2.0, ratio=3.0)]),
     "ResistorBridge": dict(
         cf=cf_bridge, T=1.0, dt=0.0025, cs=0.02,
         params={"V0": 10.0, "C4": 1e-3, "r1.R": 100.0, "r2.R": 200.0, "r3.R": 300.0,
                 "r4.R": 400.0, "r5.R": 500.0},
         vars=["vB", "vC", "i5"],
-        change={"V0": 20.0, "C4": 2e-3, "r5.R": 250.0}),
+        change=[{"V0": 20.0, "C4": 2e-3, "r5.R": 250.0},
+                # r3.R also sets the initial value of the selected state r3.i (vC(0) = 0)
+                {"r1.R": 150.0, "r2.R": 120.0, "r3.R": 80.0, "r4.R": 900.0, "V0": -3.0}]),
     "DiodeResistor": dict(
         cf=cf_diode, T=1.0, dt=0.0025, cs=0.05,
         params=dict(Is=1e-12, Vt=0.025, R=100.0, V1=-2.0, V2=2.0),
         vars=["i", "v_d"],
-        change=dict(R=50.0, Vt=0.03)),
+        change=[dict(R=50.0, Vt=0.03), dict(Is=1e-9, V1=-1.0, V2=3.0)]),
     "SwitchedRC": dict(
         cf=cf_switched_rc, T=0.2, dt=0.0005, cs=0.1,
         params=dict(U=5.0, t_on=0.05, R=1000.0, C=2e-5),
         vars=["v", "i"], jumps=["i"],
-        change=dict(t_on=0.07)),
+        change=[dict(t_on=0.07), dict(U=-2.0, R=500.0, C=1e-4)]),
     "NoEvent": dict(
         cf=cf_noevent, T=3.0, dt=0.006, cs=0.15,
         params=dict(x0=2.0, c=1.0, a=1.0),
         vars=["x_out", "y_out", "s"], jumps=["s"],
-        change=dict(x0=3.0, c=0.5, a=2.0)),
+        change=[dict(x0=3.0, c=0.5, a=2.0)]),
     "VectorMatrix": dict(
         cf=cf_vector_matrix, T=5.0, dt=0.01, cs=0.1,
         params={"A[1,1]": 0.0, "A[1,2]": 1.0, "A[2,1]": -4.0, "A[2,2]": -0.8,
                 "B[1]": 0.0, "B[2]": 4.0, "C[1,1]": 1.0, "C[1,2]": 0.0,
                 "C[2,1]": 0.5, "C[2,2]": 1.0, "x0[1]": 0.0, "x0[2]": 1.0, "u": 1.0},
         vars=["y[1]", "y[2]", "n2", "x[1]", "x[2]"],
-        change={"u": 2.0, "x0[1]": 1.0, "A[2,1]": -9.0, "C[2,1]": -1.0}),
+        change=[{"u": 2.0, "x0[1]": 1.0, "A[2,1]": -9.0, "C[2,1]": -1.0},
+                {"B[1]": 1.0, "C[1,2]": 2.0, "A[1,1]": -0.5, "x0[2]": -2.0}]),
     "ParameterBindings": dict(
         cf=cf_bindings, T=2.0, dt=0.005, cs=0.1,
         params=dict(p1=2.0, n=3),
         vars=["y1", "y2"],
-        change=dict(p1=3.0, n=4)),
+        change=[dict(p1=3.0, n=4), dict(p1=0.5)]),
 }
 
 
@@ -263,21 +266,24 @@ def test_rumoca_reference_matches_closed_form(tube, reference, model):
                  ref["time"], ref[var], kind=kind(model, var, "rumoca/closed form"))
 
 
+CHANGES = [(m, k) for m in MODELS for k in range(len(MODELS[m]["change"]))]
+
+
 @pytest.mark.parametrize("fmi_type", ["ModelExchange", "CoSimulation"])
-@pytest.mark.parametrize("model", list(MODELS))
-def test_changed_parameters_follow(fmu, tube, model, fmi_type):
+@pytest.mark.parametrize("model,index", CHANGES, ids=[f"{m}-{k}" for m, k in CHANGES])
+def test_changed_parameters_follow(fmu, tube, model, index, fmi_type):
     """Parameters set through start_values propagate to bound parameters and
     to start values bound to parameters (closed form with the new values)."""
-    changes = MODELS[model]["change"]
+    changes = MODELS[model]["change"][index]
     res = simulate(fmu, model, fmi_type, changes)
     short = "ME" if fmi_type == "ModelExchange" else "CS"
     check_against_closed_form(tube, model, res, f"{short} with {changes}", changes,
                               group=f"{short} changed params")
     # the change really changed the response (the test is not vacuous)
-    t = res["time"]
-    var = MODELS[model]["vars"][0]
-    default = closed_form(model, t)[var]
-    assert np.max(np.abs(res[var] - default)) > 0.01 * np.max(np.abs(default))
+    default = closed_form(model, res["time"])
+    moved = max(np.max(np.abs(res[v] - default[v])) / max(np.max(np.abs(default[v])), 1e-300)
+                for v in MODELS[model]["vars"])
+    assert moved > 0.01, moved
 
 
 # ---------------------------------------------------------------------------
@@ -402,9 +408,12 @@ def test_switched_rc_event_inside_cs_step(fmu_slave):
 
 
 def test_switched_rc_t_on_parameter_moves_the_switch(fmu_slave, fmu):
-    """t_on = 0.07 set before initialization: the FMU switches at 0.07 (rumoca
-    0.10.2's simulator does not: with params={'t_on': 0.07} it still stops
-    at 0.05 and switches only at the next output point 0.071)."""
+    """t_on = 0.07 set before initialization: the FMU switches at 0.07.
+    (rumoca 0.10.2's simulator gets this only half right: with
+    params={'t_on': 0.07} it still stops for a time event at the declared
+    0.05, records no event at 0.07 - its output row at 0.07 still has u = 0
+    and the first u = 5 is at the next output point 0.071 - although its
+    trace of v follows the new t_on to ~2e-6.)"""
     U, RC = 5.0, 0.02
     out = dict(_rc_cs_loop(fmu_slave, tolerance=1e-10, t_on=0.07))
     assert out[0.1] == pytest.approx(_rc_analytic(0.1, t_on=0.07), rel=1e-6)
@@ -421,3 +430,39 @@ def test_switched_rc_t_on_parameter_moves_the_switch(fmu_slave, fmu):
     assert t[k] == pytest.approx(0.07, abs=1e-12)
     assert res["i"][k] == pytest.approx(U / 1000.0, rel=1e-9)
     assert res["v"][-1] == pytest.approx(_rc_analytic(0.2, t_on=0.07), rel=1e-7)
+
+
+@pytest.mark.parametrize("t_on", [0.0, 0.1, 0.2])
+def test_switched_rc_event_on_communication_point(fmu_slave, t_on):
+    """A time event at the start, at a communication point or at the stop
+    time: u = U holds from time >= t_on on, so the outputs at t = t_on are the
+    values after the switch (i = U/R, v continuous)."""
+    U, R, RC = 5.0, 1000.0, 0.02
+    s = fmu_slave("SwitchedRC")
+    s.setupExperiment(tolerance=1e-10, startTime=0.0)
+    s.setReal([s.vr["t_on"]], [t_on])
+    s.enterInitializationMode()
+    s.exitInitializationMode()
+    refs = [s.vr["v"], s.vr["i"]]
+    out = [(0.0, *s.getReal(refs))]
+    for k in range(2):
+        s.doStep(currentCommunicationPoint=k * 0.1, communicationStepSize=0.1)
+        out.append(((k + 1) * 0.1, *s.getReal(refs)))
+    s.terminate()
+    for t, v, i in out:
+        v_exp = _rc_analytic(t, t_on=t_on, U=U, RC=RC)
+        u_exp = U if t >= t_on else 0.0
+        assert v == pytest.approx(v_exp, rel=1e-8, abs=1e-12), (t, v, v_exp)
+        assert i == pytest.approx((u_exp - v_exp) / R, rel=1e-6, abs=1e-12), (t, i)
+
+
+@pytest.mark.parametrize("fmi_type", ["ModelExchange", "CoSimulation"])
+def test_noevent_starting_below_threshold(fmu, fmi_type):
+    """x0 <= c: no event ever; x = x0*exp(-a*t/c), y stays 0, s = -1."""
+    res = fmpy.simulate_fmu(str(fmu("NoEvent")), fmi_type=fmi_type, stop_time=2.0,
+                            output_interval=0.25, relative_tolerance=1e-8,
+                            start_values={"x0": 0.5}, output=["x_out", "y_out", "s"])
+    t = res["time"]
+    np.testing.assert_allclose(res["x_out"], 0.5 * np.exp(-t), rtol=1e-6, atol=1e-8)
+    assert np.all(res["y_out"] == 0.0)
+    assert np.all(res["s"] == -1.0)

@@ -28,8 +28,9 @@ ME_RTOL = 1e-8
 CS_RTOL = 1e-6          # the model's experiment Tolerance
 
 
-def closed_form(t, u=0.0, tau_ext=0.0, **changes):
-    """Outputs of the plant at the times t, from rest, for constant inputs."""
+def closed_form(t, u=0.0, tau_ext=0.0, x0=(0.0, 0.0, 0.0), t0=0.0, **changes):
+    """Outputs of the plant at the times t >= t0 for constant inputs, from the
+    state x0 = (i, w_m, phi_m) at t0 (default: from rest at 0)."""
     p = dict(DEFAULTS, **changes)
     R, L, Kt, Im, r, Il, b = (p[k] for k in ("R", "L", "Kt", "Im", "r", "Il", "b"))
     J = Im + Il / r**2                      # load inertia reflected to the motor
@@ -40,8 +41,8 @@ def closed_form(t, u=0.0, tau_ext=0.0, **changes):
         [0.0, 1.0, 0.0, 0.0],
         [0.0, 0.0, 0.0, 0.0],
     ])
-    z0 = np.array([0.0, 0.0, 0.0, 1.0])
-    Z = np.array([expm(M * tk) @ z0 for tk in np.asarray(t, float)])
+    z0 = np.array([*x0, 1.0])
+    Z = np.array([expm(M * (tk - t0)) @ z0 for tk in np.asarray(t, float)])
     i, w_m, phi_m = Z[:, 0], Z[:, 1], Z[:, 2]
     return {"i": i, "phi_m": phi_m, "w_m": w_m, "phi_l": phi_m / r, "w_l": w_m / r,
             "tau_m": Kt * i}
@@ -240,6 +241,35 @@ def test_inputs_set_before_initialization_hold(fmu, fmu_slave, tube):
         t = res["time"]
         check(tube, f"{fmi_type} inputs as start values", ("ME" if fmi_type == "ModelExchange" else "CS") + "/closed form",
               t, res, closed_form(t, **cf_args))
+
+
+def test_inputs_hold_until_changed(fmu_slave, tube):
+    """u = 12 V from t = 0, changed to u = -6 V, tau_ext = 0.1 at t = 0.05 (a
+    communication point): piecewise closed form, restarted from the state at 0.05."""
+    slave = fmu_slave(MODEL)
+    vr = slave.vr
+    step = 1e-3
+    slave.setupExperiment(tolerance=CS_RTOL, startTime=0.0)
+    slave.setReal([vr["u"]], [12.0])
+    slave.enterInitializationMode()
+    slave.exitInitializationMode()
+    refs = [vr[n] for n in OUTPUTS]
+    rows = [[0.0] + list(slave.getReal(refs))]
+    for k in range(100):
+        if k == 50:
+            slave.setReal([vr["u"], vr["tau_ext"]], [-6.0, 0.1])
+        slave.doStep(currentCommunicationPoint=k * step, communicationStepSize=step)
+        rows.append([(k + 1) * step] + list(slave.getReal(refs)))
+    slave.terminate()
+    data = np.array(rows)
+    res = {"time": data[:, 0], **{n: data[:, j + 1] for j, n in enumerate(OUTPUTS)}}
+    t = res["time"]
+    first = closed_form(t[:51], u=12.0)
+    x_mid = (first["i"][-1], first["w_m"][-1], first["phi_m"][-1])
+    second = closed_form(t[50:], u=-6.0, tau_ext=0.1, x0=x_mid, t0=0.05)
+    cf = {v: np.concatenate([first[v], second[v][1:]]) for v in OUTPUTS}
+    check(tube, "CS 1 ms u 12 -> -6 at 0.05", "CS/closed form", t, res, cf)
+    assert res["w_m"][-1] < 0.5 * res["w_m"][50]      # the change acted
 
 
 def test_reset_then_rerun_is_identical(fmu_slave):

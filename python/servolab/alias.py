@@ -86,7 +86,7 @@ def _time_derivative(expr, der_of):
 
 def _alias_of(residual, variables, known, der_of, differentiated):
     unknowns = [s for s in residual.free_symbols
-                if s in variables and variables[s].kind in ("continuous", "input", "discrete")]
+                if s in variables and s not in known and variables[s].kind in ("continuous", "input", "discrete")]
     if len(unknowns) not in (1, 2) or residual.free_symbols - set(unknowns) - known:
         return None
     if residual.has(TIME) or residual.has(sympy.Piecewise):

@@ -85,6 +85,7 @@ def generate_config_h(model, guid):
         f"#define NR {len(model.variables)}",
         f"#define NX {len(model.states)}",
         f"#define NZ {len(model.relations)}",
+        f"#define NW {len(when_triggers(model))}",
     ]
     if tol:
         lines.append(f"#define DEFAULT_TOLERANCE {float(tol)!r}")
@@ -207,17 +208,12 @@ def generate_model_c(model):
     if not body:
         body = ["    (void)m;", "    (void)z;"]
     out.append("void model_event_indicators(const SLModel *m, double *z)\n{\n" + "\n".join(body) + "\n}\n")
-    body = ["    int changed = 0, value;"]
-    for k, rel in enumerate(model.relations):
-        body.append(f"    value = ({c(rel.lhs)}) {rel.op} ({c(rel.rhs)});")
-        body.append(f"    if (value != m->rel[{k}]) {{ m->rel[{k}] = value; changed++; }}")
-    body.append("    (void)value;")
-    body.append("    return changed;")
-    out.append("int model_update_relations(SLModel *m)\n{\n" + "\n".join(body) + "\n}\n")
+    out.append(_update_relations(model, c, vr))
 
     body = ["    double next = 1e300, t;"]
+    held = {v.symbol for v in model.variables if v.variability in ("fixed", "discrete")}
     for rel in model.relations:
-        instant = _time_instant(rel, set(vr) - _time_varying(model))
+        instant = _time_instant(rel, held)
         if instant is not None:
             body.append(f"    t = {c(instant)};")
             body.append("    if (t > m->time && t < next) next = t;")
@@ -228,13 +224,54 @@ def generate_model_c(model):
 
 
 def _comment(symbols):
-    text = ", ".join(s.name for s in symbols)
-    text = re.sub(r"[^A-Za-z0-9_.,\[\]() ]", "_", text)
+    """Symbol names (or a text) made safe for a C comment."""
+    text = symbols if isinstance(symbols, str) else ", ".join(s.name for s in symbols)
+    text = re.sub(r"[^A-Za-z0-9_.,:/\[\]() -]", "_", text).replace("/", "|")
     return text[:200]
 
 
-def _time_varying(model):
-    return {v.symbol for v in model.variables if v.causality not in ("parameter", "calculatedParameter")}
+def when_triggers(model):
+    """The distinct trigger conditions of the model's when-clauses, in order."""
+    triggers = []
+    for w in model.when_assignments:
+        for trig in w.triggers:
+            if trig not in triggers:
+                triggers.append(trig)
+    return triggers
+
+
+def _update_relations(model, c, vr):
+    """model_update_relations: one event iteration step (see model.h)."""
+    body = ["    int changed = 0, value;", "    double next_value;"]
+    body += [f"    V({vr[pre]}) = V({vr[x]});" for pre, x in model.pre_of.items()]
+    for k, rel in enumerate(model.relations):
+        body.append(f"    value = ({c(rel.lhs)}) {rel.op} ({c(rel.rhs)});")
+        body.append(f"    if (value != m->rel[{k}]) {{ m->rel[{k}] = value; changed++; }}")
+    triggers = when_triggers(model)
+    if triggers:
+        body.append(f"    int fire[{len(triggers)}];")
+    for j, trig in enumerate(triggers):
+        if trig == "initial":
+            body.append("    value = m->initial;")
+        else:
+            body.append(f"    value = ({c(trig)}) ? 1 : 0;")
+            # at initialization only initial() fires: conditions start from their values
+            body.append(f"    if (m->initial) m->cond_prev[{j}] = value;")
+        body.append(f"    fire[{j}] = value && !m->cond_prev[{j}];")
+        body.append(f"    m->cond_prev[{j}] = value;")
+    targets = list(dict.fromkeys(w.target for w in model.when_assignments))
+    for target in targets:
+        clauses = [w for w in model.when_assignments if w.target == target]
+        keyword = "if"
+        for w in clauses:
+            cond = " || ".join(f"fire[{triggers.index(t)}]" for t in w.triggers)
+            body.append(f"    {keyword} ({cond}) {{ /* {_comment([target])} = ... at {_comment(str(w.location))} */")
+            body.append(f"        next_value = {c(w.expr)};")
+            body.append(f"        if (next_value != V({vr[target]})) {{ V({vr[target]}) = next_value; changed++; }}")
+            body.append("    }")
+            keyword = "else if"
+    body += ["    (void)value;", "    (void)next_value;", "    return changed;"]
+    return "int model_update_relations(SLModel *m)\n{\n" + "\n".join(body) + "\n}\n"
 
 
 def _time_instant(rel, constant_symbols):

@@ -58,6 +58,9 @@ class CompiledModel:
     #: alias assignments run after the steps
     alias_steps: list
     relations: list
+    #: when-clause assignments (FlatModel.when_assignments) and pre(x) -> x
+    when_assignments: list = field(default_factory=list)
+    pre_of: dict = field(default_factory=dict)
     #: (symbol, start expression) of fixed start values that are not states' (checked at init)
     fixed_checks: list = field(default_factory=list)
     #: vr -> sorted vrs of states/inputs an output or derivative depends on
@@ -150,14 +153,18 @@ def compile_flat_model(flat, identifier):
         if bad:
             raise ModelError(f"binding of parameter '{s}' uses non-parameter '{bad[0]}'", location_of.get(s))
     known = set(param_syms) | {TIME}
+    # discrete variables assigned in when-clauses, and pre() values, are
+    # constant between events: known to the continuous equations
+    when_targets = list(dict.fromkeys(w.target for w in flat.when_assignments))
+    held = set(when_targets) | set(flat.pre_of)
 
-    aliases = eliminate_aliases(flat, known)
+    aliases = eliminate_aliases(flat, known | held)
     alias_syms = {v.symbol for v, _ in aliases}
 
     relation_syms = {r.symbol for r in flat.relations}
-    discrete = {v.symbol for v in flat.variables if v.kind == "discrete"}
+    discrete = {v.symbol for v in flat.variables if v.kind == "discrete"} | held
     unknowns = [v.symbol for v in flat.variables
-                if v.kind in ("continuous", "discrete") and v.symbol not in alias_syms]
+                if v.kind in ("continuous", "discrete") and v.symbol not in alias_syms and v.symbol not in held]
     used = {s for e in flat.equations for s in e.residual.free_symbols}
     derivative_of = {d: x for d, x in flat.derivative_of.items() if d in used}
 
@@ -222,7 +229,20 @@ def compile_flat_model(flat, identifier):
         dv.description = f"time derivative of {x.name}"
         derivative_vrs.append(dv)
     for v in flat.variables:
-        if v.kind in ("continuous", "discrete") and v.symbol not in state_set:
+        if v.symbol in held:
+            start = _number(v.start) if v.start is not None else 0.0
+            if start is None:
+                raise ModelError(f"start value of discrete '{v.name}' must be a number", v.location)
+            add(v.symbol, v.name, v.type, "output" if v.causality == "output" and v.top_level else "local",
+                "discrete", "exact", start, v)
+    for pre, x in flat.pre_of.items():
+        if x not in held:
+            raise ModelError(f"pre({x.name}) of a variable that no when-equation assigns is not supported",
+                             location_of.get(x))
+        sv = add(pre, pre.name, by_symbol[x].type, "local", "discrete", "exact", by_symbol[x].start)
+        sv.description = f"value of {x.name} before the current event iteration step"
+    for v in flat.variables:
+        if v.kind in ("continuous", "discrete") and v.symbol not in state_set and v.symbol not in held:
             causality = "output" if v.causality == "output" and v.top_level else "local"
             add(v.symbol, v.name, v.type, causality, "continuous" if v.kind == "continuous" else "discrete",
                 "calculated", _number(v.start) if v.start is not None else None, v)
@@ -244,6 +264,7 @@ def compile_flat_model(flat, identifier):
         experiment=dict(flat.experiment), variables=fmi_vars, parameter_steps=parameter_steps,
         states=[by_symbol[x] for x in reduced.states], derivatives=derivative_vrs,
         steps=steps, alias_steps=alias_steps, relations=flat.relations, fixed_checks=fixed_checks,
+        when_assignments=list(flat.when_assignments), pre_of=dict(flat.pre_of),
         source_files=list(flat.source_files))
     _dependencies(model, relation_syms)
     return model

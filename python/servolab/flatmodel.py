@@ -20,7 +20,7 @@ from typing import Optional
 
 import sympy
 
-__all__ = ["SourceLocation", "Variable", "Equation", "Relation", "FlatModel", "TIME"]
+__all__ = ["SourceLocation", "Variable", "Equation", "Relation", "WhenAssignment", "FlatModel", "TIME"]
 
 #: The independent variable.
 TIME = sympy.Symbol("time", real=True)
@@ -117,6 +117,22 @@ class Relation:
 
 
 @dataclass
+class WhenAssignment:
+    """``when trigger then target = expr; end when;`` for one discrete variable.
+
+    ``triggers`` lists the conditions of the clause (``when {a, b}`` has two);
+    the assignment runs when any of them becomes true.  A trigger is a sympy
+    boolean expression, or the string ``"initial"`` for ``initial()``.
+    Clauses are kept in source order; for one target the first firing wins.
+    """
+
+    target: sympy.Symbol
+    expr: sympy.Expr
+    triggers: list
+    location: Optional[SourceLocation] = None
+
+
+@dataclass
 class FlatModel:
     """A flattened, scalarized model."""
 
@@ -127,6 +143,10 @@ class FlatModel:
     relations: list = field(default_factory=list)
     #: der(x) symbol -> x symbol
     derivative_of: dict = field(default_factory=dict)
+    #: assignments of discrete variables in when-equations
+    when_assignments: list = field(default_factory=list)
+    #: pre(x) symbol -> x symbol
+    pre_of: dict = field(default_factory=dict)
     #: DefaultExperiment attributes from the experiment annotation
     experiment: dict = field(default_factory=dict)
     location: Optional[SourceLocation] = None

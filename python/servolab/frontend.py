@@ -15,7 +15,7 @@ import numpy as np
 import sympy
 
 from .errors import ModelError, UnsupportedError
-from .flatmodel import TIME, Equation, FlatModel, Relation, SourceLocation, Variable
+from .flatmodel import TIME, Equation, FlatModel, Relation, SourceLocation, Variable, WhenAssignment
 
 __all__ = ["load_flat_model", "RUMOCA_VERSION"]
 
@@ -135,7 +135,14 @@ class _Translator:
             return self.der_of_var[ref]
         if ref not in self.value_of_var:
             self.fail(f"reference to unsupported variable #{ref}", node_id)
+        if kind.startswith("pre_"):
+            return _elementwise(self.pre_symbol, self.value_of_var[ref])
         return self.value_of_var[ref]
+
+    def pre_symbol(self, sym):
+        pre = sympy.Symbol(f"pre({sym.name})", real=True)
+        self.flat.pre_of[pre] = sym
+        return pre
 
     def _index(self, node_id, body, no_event):
         base = self.value(body["base"], no_event)
@@ -291,6 +298,31 @@ class _Translator:
             elif s != TIME and sympy.diff(expr, s) != 0 and not _is_known_constant(s, self.flat):
                 raise UnsupportedError(f"der() of an expression in '{s}' which is not a state")
         return out
+
+
+class _WhenTriggers:
+    """Decodes rumoca's when activations into lists of trigger conditions."""
+
+    def __init__(self, storage, tr):
+        self.conditions = storage.get("conditions", [])
+        self.relations = storage.get("relations", [])
+        self.tr = tr
+
+    def of(self, activation, loc):
+        if not isinstance(activation, dict) or "when" not in activation:
+            raise UnsupportedError(f"unsupported activation {activation!r}", loc)
+        return self._expand(activation["when"]["trigger"], loc)
+
+    def _expand(self, index, loc):
+        node = self.conditions[index]["node"]
+        if node == "initial":
+            return ["initial"]
+        (kind, body), = node.items()
+        if kind == "any_rise":
+            return self._expand(body["lhs"], loc) + self._expand(body["rhs"], loc)
+        if kind == "relation":
+            return [_as_bool(self.tr.value(self.relations[body]["relation"]["expression"]))]
+        raise UnsupportedError(f"when-condition of kind '{kind}' is not supported", loc)
 
 
 def _is_known_constant(sym, flat):
@@ -517,13 +549,13 @@ def load_flat_model(path, model):
     tr = _Translator(storage, sources, flat)
     value_types = storage["value_types"]
 
-    unsupported = [k for k in ("functions", "initialization_equation_operations", "discrete_real_equations",
+    unsupported = [k for k in ("functions", "initialization_equation_operations",
                                "event_actions", "clocks", "previous_values", "delays", "model_event_transactions")
                    if storage.get(k)]
     if unsupported:
         what = {"functions": "user-defined functions", "initialization_equation_operations": "initial equations",
-                "discrete_real_equations": "when-equations / discrete Real equations",
-                "event_actions": "when-equations / reinit", "clocks": "synchronous clocks",
+                "event_actions": "reinit() and other event actions",
+                "clocks": "sample() and synchronous clocks (write 'when time >= t_next then' instead)",
                 "previous_values": "pre()", "delays": "delay()",
                 "model_event_transactions": "when-equations"}
         where = sources.location(_first_provenance(storage[unsupported[0]]))
@@ -609,18 +641,37 @@ def load_flat_model(path, model):
                     number = _literal_number(tr.value(raw)) if isinstance(raw, int) else None
                     setattr(v, key, number)
 
-    # Boolean / discrete variables defined by an expression evaluated at events
+    triggers = _WhenTriggers(storage, tr)
+    # Integer / Boolean variables: defined always (b = x > y) or in when-clauses
     for owner in storage.get("discrete_value_owners", []):
         targets = owner["targets"]
-        branches = owner["branches"]
-        loc = sources.location(branches[0].get("provenance")) if branches else None
-        if len(branches) != 1 or branches[0].get("activation") != "always" or len(targets) != 1:
-            raise UnsupportedError("when-equations are not supported", loc)
-        target = tr.value_of_var[targets[0]]
-        val = tr.value(branches[0]["values"][0]["value"])
-        if isinstance(target, np.ndarray):
-            raise UnsupportedError("array-valued discrete equation", loc)
-        flat.equations.append(Equation(target - _bool_value(val), loc))
+        for branch in owner["branches"]:
+            loc = sources.location(branch.get("provenance"))
+            if len(targets) != 1 or len(branch["values"]) != 1:
+                raise UnsupportedError("multi-target discrete equations are not supported", loc)
+            target = tr.value_of_var[targets[0]]
+            if isinstance(target, np.ndarray):
+                raise UnsupportedError("array-valued discrete equation", loc)
+            value = _bool_value(tr.value(branch["values"][0]["value"]))
+            if branch.get("activation") == "always":
+                flat.equations.append(Equation(target - value, loc))
+            else:
+                flat.when_assignments.append(
+                    WhenAssignment(target, value, triggers.of(branch["activation"], loc), loc))
+    # discrete Real variables assigned in when-clauses: residual target - expr
+    for eq in storage.get("discrete_real_equations", []):
+        loc = sources.location(eq.get("provenance"))
+        node = tr.nodes[eq["residual"]]
+        body = node.get("binary") if isinstance(node, dict) else None
+        target = tr.value(body["lhs"]) if body and body["operator"] == "subtract" else None
+        if not isinstance(target, sympy.Symbol) or target not in {v.symbol for v in flat.variables}:
+            raise UnsupportedError("a when-equation must have the form 'variable = expression'", loc)
+        flat.when_assignments.append(
+            WhenAssignment(target, tr.value(body["rhs"]), triggers.of(eq["activation"], loc), loc))
+    for w in flat.when_assignments:
+        var = next(v for v in flat.variables if v.symbol == w.target)
+        if var.kind != "discrete":
+            raise UnsupportedError(f"'{var.name}' is assigned in a when-equation but is not discrete", w.location)
 
     for op in storage["continuous_equation_operations"]:
         (kind, body), = op.items()

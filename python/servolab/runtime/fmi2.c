@@ -449,6 +449,7 @@ fmi2Status fmi2EnterInitializationMode(fmi2Component comp)
 {
     CHECK_STATE("fmi2EnterInitializationMode", ST_INSTANTIATED);
     c->d.m.time = c->d.start_time;
+    c->d.m.initial = 1; /* initial() is true until initialization ends */
     if (compute_parameters(c)) return fail(c);
     c->d.state = ST_INIT;
     c->d.dirty = 1;
@@ -464,6 +465,7 @@ fmi2Status fmi2ExitInitializationMode(fmi2Component comp)
     if (sl_rt_evaluate(m)) return fail(c);
     if (sl_rt_event_iteration(m) < 0) return fail(c);
     if (model_check_initial_values(m)) return fail(c);
+    m->initial = 0;
     c->d.dirty = 0;
     c->d.me_event_iter = 0;
     c->d.terminate_flag = 0;

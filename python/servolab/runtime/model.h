@@ -20,6 +20,10 @@
 #include <stddef.h>
 #include "config.h" /* generated: MODEL_IDENTIFIER, INSTANTIATION_TOKEN, NR, NX, NZ */
 
+#ifndef NW
+#define NW 0 /* trigger conditions of when-clauses */
+#endif
+
 /* Keep arrays non-empty so models without states or events compile. */
 #define SL_DIM(n) ((n) > 0 ? (n) : 1)
 
@@ -40,6 +44,11 @@ typedef struct SLModel {
     double time;
     double r[SL_DIM(NR)];
     int rel[SL_DIM(NZ)];
+    /* when-clauses: each trigger condition's value at the previous event
+     * iteration step (a clause fires when one of its triggers rises), and
+     * initial(), true during initialization. */
+    int cond_prev[SL_DIM(NW)];
+    int initial;
     /* Set by the generated code (through sl_log_error) when an evaluation
      * fails; the runtime then returns fmi2Error. */
     int failed;
@@ -77,8 +86,11 @@ int model_evaluate(SLModel *m);
  * and a sign change means the relation would change. */
 void model_event_indicators(const SLModel *m, double *z);
 
-/* Evaluate every relation from the current variables (call model_evaluate
- * first) and store it in rel[].  Returns the number of relations that changed. */
+/* One event iteration step: set pre(x) = x for the discrete variables,
+ * evaluate every relation from the current variables (call model_evaluate
+ * first) into rel[], then run the when-clauses whose trigger rose.  Returns
+ * the number of relations and discrete variables that changed; the runtime
+ * repeats model_evaluate + model_update_relations until it returns 0. */
 int model_update_relations(SLModel *m);
 
 /* After initialization: check that every variable with a fixed start value
