@@ -83,3 +83,34 @@ def servolab_unzip(fmu):
     from fmpy import extract
 
     return extract(str(fmu))
+
+
+class _Log:
+    def __init__(self):
+        self.lines = []
+
+    def __call__(self, component, instance, status, category, message):
+        self.lines.append((category.decode(), message.decode()))
+
+
+@pytest.fixture(scope="module")
+def assertions(tmp_path_factory):
+    return servolab.build_fmu(MODELS / "Assertions.mo", "Assertions", tmp_path_factory.mktemp("assert"))
+
+
+@pytest.mark.parametrize("start,text", [({"f": -1.0}, "f_pwm must be positive"),
+                                        ({"td": 0.01}, "t_dead must be less than half a period")])
+def test_error_assertion_rejects_parameters(assertions, start, text):
+    log = _Log()
+    with pytest.raises(Exception, match="fmi2EnterInitializationMode"):
+        simulate_fmu(str(assertions), fmi_type="CoSimulation", stop_time=0.1, start_values=start, logger=log)
+    assert any(text in message and "Assertions.mo:" in message for _, message in log.lines), log.lines
+
+
+def test_warning_assertion_logs_once_and_continues(assertions):
+    log = _Log()
+    result = simulate_fmu(str(assertions), fmi_type="CoSimulation", stop_time=1.0, output_interval=0.1,
+                          start_values={"m": 1.5}, logger=log, output=["x"])
+    warnings = [m for _, m in log.lines if "clamped" in m]
+    assert len(warnings) == 1, log.lines
+    assert result["x"][-1] == pytest.approx(1.5, rel=1e-9)

@@ -86,6 +86,7 @@ def generate_config_h(model, guid):
         f"#define NX {len(model.states)}",
         f"#define NZ {len(model.relations)}",
         f"#define NW {len(when_triggers(model))}",
+        f"#define NA {len(model.assertions)}",
     ]
     if tol:
         lines.append(f"#define DEFAULT_TOLERANCE {float(tol)!r}")
@@ -143,6 +144,9 @@ def generate_model_c(model):
                                 f"{c_string(v.name)}, V({v.vr}), {float(bound)!r});\n        return 1;\n    }}")
     for sym, expr in model.parameter_steps:
         body.append(f"    V({vr[sym]}) = {c(expr)};")
+    fixed = {v.symbol for v in model.variables if v.causality in ("parameter", "calculatedParameter")}
+    parameter_asserts = [k for k, a in enumerate(model.assertions) if a.condition.free_symbols <= fixed]
+    body += _assertions(model, parameter_asserts, c, "1")
     body.append("    return 0;")
     out.append("int model_compute_parameters(SLModel *m)\n{\n" + "\n".join(body) + "\n}\n")
 
@@ -188,6 +192,7 @@ def generate_model_c(model):
     for step in model.alias_steps:
         evaluate.append(f"    V({vr[step.target]}) = {c(step.expr)};")
     out.extend(helpers)
+    evaluate += _assertions(model, [k for k in range(len(model.assertions)) if k not in parameter_asserts], c, "1")
     out.append("int model_evaluate(SLModel *m)\n{\n" + "\n".join(evaluate) + "\n    return m->failed;\n}\n")
 
     body = ["    double expected;"]
@@ -228,6 +233,23 @@ def _comment(symbols):
     text = symbols if isinstance(symbols, str) else ", ".join(s.name for s in symbols)
     text = re.sub(r"[^A-Za-z0-9_.,:/\[\]() -]", "_", text).replace("/", "|")
     return text[:200]
+
+
+def _assertions(model, indices, c, fail_value):
+    """Checks of assert(): errors return `fail_value`, warnings are logged when they start to fail."""
+    lines = []
+    for k in indices:
+        a = model.assertions[k]
+        text = c_string(f"{a.message} ({a.location}: {a.condition})")
+        if a.level == "error":
+            lines.append(f"    if (!({c(a.condition)})) {{\n"
+                         f"        sl_log_error(m, \"assertion failed at t = %.17g: %s\", m->time, {text});\n"
+                         f"        return {fail_value};\n    }}")
+        else:
+            lines.append(f"    if (!({c(a.condition)})) {{\n"
+                         f"        if (!m->warned[{k}]) sl_log_warning(m, \"t = %.17g: %s\", m->time, {text});\n"
+                         f"        m->warned[{k}] = 1;\n    }} else {{\n        m->warned[{k}] = 0;\n    }}")
+    return lines
 
 
 def when_triggers(model):

@@ -61,6 +61,7 @@ class CompiledModel:
     #: when-clause assignments (FlatModel.when_assignments) and pre(x) -> x
     when_assignments: list = field(default_factory=list)
     pre_of: dict = field(default_factory=dict)
+    assertions: list = field(default_factory=list)
     #: (symbol, start expression) of fixed start values that are not states' (checked at init)
     fixed_checks: list = field(default_factory=list)
     #: vr -> sorted vrs of states/inputs an output or derivative depends on
@@ -140,6 +141,8 @@ def compile_flat_model(flat, identifier):
                     setattr(v, attr, getattr(v, attr).xreplace(constants))
         for rel in flat.relations:
             rel.lhs, rel.rhs = rel.lhs.xreplace(constants), rel.rhs.xreplace(constants)
+        for a in flat.assertions:
+            a.condition = a.condition.xreplace(constants)
 
     params = [v for v in flat.variables if v.kind == "parameter"]
     param_syms = {v.symbol for v in params}
@@ -265,6 +268,7 @@ def compile_flat_model(flat, identifier):
         states=[by_symbol[x] for x in reduced.states], derivatives=derivative_vrs,
         steps=steps, alias_steps=alias_steps, relations=flat.relations, fixed_checks=fixed_checks,
         when_assignments=list(flat.when_assignments), pre_of=dict(flat.pre_of),
+        assertions=list(flat.assertions),
         source_files=list(flat.source_files))
     _dependencies(model, relation_syms)
     return model

@@ -20,7 +20,7 @@ from typing import Optional
 
 import sympy
 
-__all__ = ["SourceLocation", "Variable", "Equation", "Relation", "WhenAssignment", "FlatModel", "TIME"]
+__all__ = ["SourceLocation", "Variable", "Equation", "Relation", "WhenAssignment", "Assertion", "FlatModel", "TIME"]
 
 #: The independent variable.
 TIME = sympy.Symbol("time", real=True)
@@ -133,6 +133,20 @@ class WhenAssignment:
 
 
 @dataclass
+class Assertion:
+    """``assert(condition, message, level)``: `condition` must hold.
+
+    ``level`` is ``'error'`` (the simulation stops) or ``'warning'`` (logged
+    when the condition starts to fail, the simulation goes on).
+    """
+
+    condition: object
+    message: str
+    level: str = "error"
+    location: Optional[SourceLocation] = None
+
+
+@dataclass
 class FlatModel:
     """A flattened, scalarized model."""
 
@@ -147,6 +161,7 @@ class FlatModel:
     when_assignments: list = field(default_factory=list)
     #: pre(x) symbol -> x symbol
     pre_of: dict = field(default_factory=dict)
+    assertions: list = field(default_factory=list)
     #: DefaultExperiment attributes from the experiment annotation
     experiment: dict = field(default_factory=dict)
     location: Optional[SourceLocation] = None

@@ -15,7 +15,7 @@ import numpy as np
 import sympy
 
 from .errors import ModelError, UnsupportedError
-from .flatmodel import TIME, Equation, FlatModel, Relation, SourceLocation, Variable, WhenAssignment
+from .flatmodel import TIME, Assertion, Equation, FlatModel, Relation, SourceLocation, Variable, WhenAssignment
 
 __all__ = ["load_flat_model", "RUMOCA_VERSION"]
 
@@ -313,6 +313,16 @@ class _WhenTriggers:
             raise UnsupportedError(f"unsupported activation {activation!r}", loc)
         return self._expand(activation["when"]["trigger"], loc)
 
+    def condition(self, index, loc):
+        """A condition that is evaluated, not watched for events (assertions)."""
+        node = self.conditions[index]["node"]
+        (kind, body), = node.items() if isinstance(node, dict) else ((node, None),)
+        if kind == "discrete":
+            return _as_bool(self.tr.value(body, True))
+        if kind == "not":
+            return sympy.Not(self.condition(body, loc))
+        raise UnsupportedError(f"assert condition of kind '{kind}' is not supported", loc)
+
     def _expand(self, index, loc):
         node = self.conditions[index]["node"]
         if node == "initial":
@@ -549,9 +559,12 @@ def load_flat_model(path, model):
     tr = _Translator(storage, sources, flat)
     value_types = storage["value_types"]
 
+    actions = storage.get("event_actions", [])
     unsupported = [k for k in ("functions", "initialization_equation_operations",
-                               "event_actions", "clocks", "previous_values", "delays", "model_event_transactions")
+                               "clocks", "previous_values", "delays", "model_event_transactions")
                    if storage.get(k)]
+    if any(next(iter(a["kind"])) not in ("assert", "warning") for a in actions):
+        unsupported.insert(0, "event_actions")
     if unsupported:
         what = {"functions": "user-defined functions", "initialization_equation_operations": "initial equations",
                 "event_actions": "reinit() and other event actions",
@@ -642,6 +655,16 @@ def load_flat_model(path, model):
                     setattr(v, key, number)
 
     triggers = _WhenTriggers(storage, tr)
+    for action in actions:
+        (kind, body), = action["kind"].items()
+        loc = sources.location(action.get("provenance"))
+        message = tr.nodes[body["message"]].get("literal", {}).get("string", "assertion failed")
+        if kind == "assert":
+            failing = triggers.condition(action["guard"], loc)
+            condition = failing.args[0] if isinstance(failing, sympy.Not) else sympy.Not(failing)
+            flat.assertions.append(Assertion(condition, message, "error", loc))
+        else:
+            flat.assertions.append(Assertion(_as_bool(tr.value(body["condition"], True)), message, "warning", loc))
     # Integer / Boolean variables: defined always (b = x > y) or in when-clauses
     for owner in storage.get("discrete_value_owners", []):
         targets = owner["targets"]

@@ -23,6 +23,9 @@
 #ifndef NW
 #define NW 0 /* trigger conditions of when-clauses */
 #endif
+#ifndef NA
+#define NA 0 /* assertions */
+#endif
 
 /* Keep arrays non-empty so models without states or events compile. */
 #define SL_DIM(n) ((n) > 0 ? (n) : 1)
@@ -49,6 +52,8 @@ typedef struct SLModel {
      * initial(), true during initialization. */
     int cond_prev[SL_DIM(NW)];
     int initial;
+    /* warning-level assertions currently failing (logged once per failure) */
+    int warned[SL_DIM(NA)];
     /* Set by the generated code (through sl_log_error) when an evaluation
      * fails; the runtime then returns fmi2Error. */
     int failed;
