@@ -16,7 +16,7 @@ CASES = {
     "SyntaxError": ["SyntaxError.mo:5", "unexpected"],
     "UnknownClass": ["UnknownClass.mo:3", "NoSuchPackage.NoSuchModel"],
     "Unbalanced": ["Unbalanced.mo:1", "unbalanced model", "1 equations, 2 unknowns"],
-    "WhenEquation": ["WhenEquation.mo:7", "when-equations", "not supported"],
+    "SampleClock": ["SampleClock.mo:6", "sample()", "not supported"],
     "Singular": ["Singular.mo:8", "no equation determines y", "0 = -x"],
 }
 
@@ -40,7 +40,7 @@ def test_cli_error_names_location(name, tmp_path):
 
 
 @pytest.mark.parametrize("name,kind", [("SyntaxError", servolab.ModelError),
-                                       ("WhenEquation", servolab.UnsupportedError),
+                                       ("SampleClock", servolab.UnsupportedError),
                                        ("Singular", servolab.StructureError)])
 def test_api_raises_typed_errors(name, kind, tmp_path):
     with pytest.raises(kind) as info:
