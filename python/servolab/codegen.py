@@ -11,9 +11,14 @@ import sympy
 from sympy.printing.c import C99CodePrinter
 
 from .causalize import Assignment, LinearSystem
+from .errors import UnsupportedError
 from .flatmodel import TIME
 
-__all__ = ["generate_config_h", "generate_model_c", "c_string"]
+__all__ = ["generate_config_h", "generate_model_c", "c_string", "SOLVER_METHODS"]
+
+#: Solvers of the runtime's co-simulation, chosen per model by the annotation
+#: ``__servolab(solver="rosenbrock")`` (runtime/solver.h, SL_SOLVER_METHOD).
+SOLVER_METHODS = {"dopri5": 0, "rosenbrock": 1}
 
 _TYPE_CODE = {"Real": "SL_REAL", "Integer": "SL_INTEGER", "Boolean": "SL_BOOLEAN"}
 _CAUSALITY_CODE = {"parameter": "SL_PARAMETER", "calculatedParameter": "SL_CALCULATED", "input": "SL_INPUT",
@@ -90,6 +95,11 @@ def generate_config_h(model, guid):
     ]
     if tol:
         lines.append(f"#define DEFAULT_TOLERANCE {float(tol)!r}")
+    method = SOLVER_METHODS.get(model.experiment.get("solver", "dopri5"))
+    if method is None:
+        raise UnsupportedError(f"unknown solver '{model.experiment['solver']}' in the __servolab annotation; "
+                               f"choose one of {', '.join(SOLVER_METHODS)}")
+    lines.append(f"#define SL_SOLVER_METHOD {method}")
     lines += ["#endif", ""]
     return "\n".join(lines)
 

@@ -182,7 +182,7 @@ class _Translator:
         if op in ("plus", "elementwise_plus"):
             return v
         if op == "not":
-            return _elementwise(sympy.Not, v)
+            return _elementwise(lambda x: sympy.Not(_as_bool(x)), v)
         self.fail(f"unsupported unary operator '{op}'", node_id)
 
     def _binary(self, node_id, body, no_event):
@@ -192,7 +192,7 @@ class _Translator:
         if op in _RELATION_OPS:
             return self.relation(_RELATION_OPS[op], a, b, node_id, no_event)
         if op in ("equal", "not_equal"):
-            if _depends_on_continuous(a, b, self.flat):
+            if _depends_on_continuous(a, b, self.flat, real_only=True):
                 self.fail("'==' / '<>' on Real variables is not allowed", node_id)
             rel = sympy.Eq(a, b) if op == "equal" else sympy.Ne(a, b)
             return rel
@@ -321,6 +321,9 @@ class _WhenTriggers:
             return _as_bool(self.tr.value(body, True))
         if kind == "not":
             return sympy.Not(self.condition(body, loc))
+        if kind in ("and", "or"):
+            combine = sympy.And if kind == "and" else sympy.Or
+            return combine(self.condition(body["lhs"], loc), self.condition(body["rhs"], loc))
         raise UnsupportedError(f"assert condition of kind '{kind}' is not supported", loc)
 
     def _expand(self, index, loc):
@@ -342,15 +345,22 @@ def _is_known_constant(sym, flat):
     return False
 
 
-def _depends_on_continuous(a, b, flat):
-    """True when a relation may change during continuous integration."""
+def _depends_on_continuous(a, b, flat, real_only=False):
+    """True when a relation may change during continuous integration (or, with
+    `real_only`, involves a Real variable that is not a parameter)."""
     syms = set()
     for e in (a, b):
         syms |= getattr(e, "free_symbols", set())
     if TIME in syms:
         return True
-    kinds = {v.symbol: v.kind for v in flat.variables}
-    return any(kinds.get(s) in ("continuous", "input") or s in flat.derivative_of for s in syms)
+    by_symbol = {v.symbol: v for v in flat.variables}
+    for s in syms:
+        v = by_symbol.get(s)
+        if s in flat.derivative_of:
+            return True
+        if v is not None and v.kind in ("continuous", "input") and (not real_only or v.type == "Real"):
+            return True
+    return False
 
 
 def _is_condition(x):
@@ -452,10 +462,13 @@ def _experiment_annotation(texts, model_name):
             continue
         end = re.search(r"\bend\s+" + re.escape(short) + r"\s*;", text[m.end():])
         body = text[m.end(): m.end() + end.start()] if end else text[m.end():]
+        out = {}
+        solver = re.search(r"__servolab\s*\(\s*solver\s*=\s*\"(\w+)\"", body)
+        if solver:
+            out["solver"] = solver.group(1)
         e = re.search(r"experiment\s*\(([^)]*)\)", body)
         if not e:
-            return {}
-        out = {}
+            return out
         for key, val in re.findall(r"(\w+)\s*=\s*([-+0-9.eE]+)", e.group(1)):
             out[key] = float(val)
         return out

@@ -1,0 +1,2 @@
+within ServoLab.Interfaces;
+connector BooleanInput = input Boolean "'input Boolean' as connector";

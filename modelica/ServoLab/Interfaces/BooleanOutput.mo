@@ -1,0 +1,2 @@
+within ServoLab.Interfaces;
+connector BooleanOutput = output Boolean "'output Boolean' as connector";

@@ -1,0 +1,2 @@
+within ServoLab.Interfaces;
+connector IntegerInput = input Integer "'input Integer' as connector";
