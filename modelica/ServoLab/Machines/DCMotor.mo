@@ -22,6 +22,9 @@ model DCMotor "Permanent-magnet brushed DC motor: armature R-L circuit, EMF and 
   SI.Angle phi = rotor.phi "Rotor angle";
   SI.AngularVelocity w = rotor.w "Rotor angular velocity";
 equation
+  assert(R >= 0, "DCMotor: the armature resistance R must not be negative");
+  assert(L > 0, "DCMotor: the armature inductance L must be positive");
+  assert(Im > 0, "DCMotor: the rotor inertia Im must be positive");
   connect(p, resistor.p);
   connect(resistor.n, inductor.p);
   connect(inductor.n, emf.p);
