@@ -77,12 +77,16 @@ def test_manifest_rebuilds_only_on_change(tmp_path):
     first = fmu.read_bytes()
     build_all(manifest, log=lines.append)
     assert lines[-1].endswith("up to date")
-    plant = lib / "Plants" / "VoltageDrive.mo"
-    plant.write_text(plant.read_text().replace("parameter SI.Resistance R=1.9", "parameter SI.Resistance R=2.5"))
+    drive = lib / "Plants" / "BaseClasses" / "PartialJointDrive.mo"
+    assert "parameter SI.Resistance R=1.9" in drive.read_text()
+    drive.write_text(drive.read_text().replace("parameter SI.Resistance R=1.9", "parameter SI.Resistance R=2.5"))
     build_all(manifest, log=lines.append)
     assert lines[-1].startswith("built")
     assert fmu.read_bytes() != first
     assert validate_fmu(str(fmu)) == []
+    from fmpy.model_description import read_model_description
+    [r] = [v for v in read_model_description(str(fmu)).modelVariables if v.name == "R"]
+    assert float(r.start) == 2.5
 
 
 def test_cli_build_model(tmp_path):

@@ -92,6 +92,7 @@ def generate_config_h(model, guid):
         f"#define NZ {len(model.relations)}",
         f"#define NW {len(when_triggers(model))}",
         f"#define NA {len(model.assertions)}",
+        *_cache_defines(model),
     ]
     if tol:
         lines.append(f"#define DEFAULT_TOLERANCE {float(tol)!r}")
@@ -162,27 +163,17 @@ def generate_model_c(model):
 
     # nonlinear residual and Jacobian functions
     helpers = []
+    held = _held_symbols(model)
+    cache = _LUCache()
     evaluate = []
     for k, step in enumerate(model.steps):
         if isinstance(step, Assignment):
             evaluate.append(f"    V({vr[step.target]}) = {c(step.expr)};")
         elif isinstance(step, LinearSystem):
-            n = len(step.unknowns)
-            lines = [f"    {{ /* linear system for {_comment(step.unknowns)} */",
-                     f"        double A[{n * n}], b[{n}];"]
-            for i, row in enumerate(step.matrix):
-                for j, e in enumerate(row):
-                    lines.append(f"        A[{i * n + j}] = {c(e)};")
-            for i, e in enumerate(step.rhs):
-                lines.append(f"        b[{i}] = {c(e)};")
-            what = c_string(", ".join(s.name for s in step.unknowns))
-            lines.append(f"        if (sl_solve_linear({n}, A, b)) {{\n"
-                         f"            sl_log_error(m, \"singular linear system for %s at t = %.17g\", {what}, m->time);\n"
-                         f"            return 1;\n        }}")
-            for i, s in enumerate(step.unknowns):
-                lines.append(f"        V({vr[s]}) = b[{i}];")
-            lines.append("    }")
-            evaluate.extend(lines)
+            if all(e.free_symbols <= held for row in step.matrix for e in row):
+                evaluate.extend(_cached_linear_system(step, c, vr, cache))
+            else:
+                evaluate.extend(_linear_system(step, c, vr))
         else:
             n = len(step.unknowns)
             res = [f"static void residual_{k}(SLModel *m, double *f)\n{{"]
@@ -259,6 +250,85 @@ def _assertions(model, indices, c, fail_value):
             lines.append(f"    if (!({c(a.condition)})) {{\n"
                          f"        if (!m->warned[{k}]) sl_log_warning(m, \"t = %.17g: %s\", m->time, {text});\n"
                          f"        m->warned[{k}] = 1;\n    }} else {{\n        m->warned[{k}] = 0;\n    }}")
+    return lines
+
+
+def _cache_defines(model):
+    held = _held_symbols(model)
+    cache = _LUCache()
+    for step in model.steps:
+        if isinstance(step, LinearSystem) and all(e.free_symbols <= held for row in step.matrix for e in row):
+            cache.allocate(len(step.unknowns))
+    return [f"#define NLS {cache.systems}", f"#define NLU {cache.doubles}", f"#define NLP {cache.pivots}"]
+
+
+def _held_symbols(model):
+    """Symbols constant between events: parameters, discrete variables, relation values."""
+    held = {v.symbol for v in model.variables if v.variability in ("fixed", "discrete")}
+    return held | {rel.symbol for rel in model.relations}
+
+
+class _LUCache:
+    """Offsets of the cached matrices and factors in SLModel.lu / lu_piv / lu_valid."""
+
+    def __init__(self):
+        self.systems = 0
+        self.doubles = 0
+        self.pivots = 0
+
+    def allocate(self, n):
+        slot = (self.systems, self.doubles, self.doubles + n * n, self.pivots)
+        self.systems += 1
+        self.doubles += 2 * n * n
+        self.pivots += n
+        return slot
+
+
+def _singular(step, indent):
+    what = c_string(", ".join(s.name for s in step.unknowns))
+    return [f"{indent}sl_log_error(m, \"singular linear system for %s at t = %.17g\", {what}, m->time);",
+            f"{indent}return 1;"]
+
+
+def _linear_system(step, c, vr):
+    """A x = b built and factored at every evaluation (the matrix depends on continuous variables)."""
+    n = len(step.unknowns)
+    lines = [f"    {{ /* linear system for {_comment(step.unknowns)} */",
+             f"        double A[{n * n}], b[{n}];"]
+    for i, row in enumerate(step.matrix):
+        for j, e in enumerate(row):
+            lines.append(f"        A[{i * n + j}] = {c(e)};")
+    lines += [f"        b[{i}] = {c(e)};" for i, e in enumerate(step.rhs)]
+    lines.append(f"        if (sl_solve_linear({n}, A, b)) {{")
+    lines += _singular(step, "            ") + ["        }"]
+    lines += [f"        V({vr[s]}) = b[{i}];" for i, s in enumerate(step.unknowns)]
+    lines.append("    }")
+    return lines
+
+
+def _cached_linear_system(step, c, vr, cache):
+    """A x = b whose matrix only changes at events: refactor only when an entry changed."""
+    n = len(step.unknowns)
+    k, a_off, lu_off, piv_off = cache.allocate(n)
+    entries = [(i * n + j, e) for i, row in enumerate(step.matrix) for j, e in enumerate(row)]
+    varying = [(idx, e) for idx, e in entries if not e.is_number]
+    lines = [f"    {{ /* linear system for {_comment(step.unknowns)}; matrix constant between events */",
+             f"        double *A = m->lu + {a_off}, *LU = m->lu + {lu_off}, b[{n}];",
+             f"        int *piv = m->lu_piv + {piv_off}, fresh = !m->lu_valid[{k}];"]
+    for idx, e in varying:
+        lines.append(f"        {{ double a = {c(e)}; if (a != A[{idx}]) {{ A[{idx}] = a; fresh = 1; }} }}")
+    lines.append("        if (fresh) {")
+    lines += [f"            A[{idx}] = {c(e)};" for idx, e in entries if e.is_number]
+    lines.append(f"            for (int q = 0; q < {n * n}; ++q) LU[q] = A[q];")
+    lines.append(f"            m->lu_valid[{k}] = 0;")
+    lines.append(f"            if (sl_lu_factor({n}, LU, piv)) {{")
+    lines += _singular(step, "                ") + ["            }"]
+    lines.append(f"            m->lu_valid[{k}] = 1;")
+    lines.append("        }")
+    lines += [f"        b[{i}] = {c(e)};" for i, e in enumerate(step.rhs)]
+    lines.append(f"        sl_lu_solve({n}, LU, piv, b);")
+    lines += [f"        V({vr[s]}) = b[{i}];" for i, s in enumerate(step.unknowns)]
+    lines.append("    }")
     return lines
 
 

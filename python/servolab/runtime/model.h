@@ -26,6 +26,15 @@
 #ifndef NA
 #define NA 0 /* assertions */
 #endif
+#ifndef NLS
+#define NLS 0 /* linear systems whose matrix is constant between events */
+#endif
+#ifndef NLU
+#define NLU 0 /* doubles to cache their matrices and LU factors (2*n*n each) */
+#endif
+#ifndef NLP
+#define NLP 0 /* pivot indices of their LU factors (n each) */
+#endif
 
 /* Keep arrays non-empty so models without states or events compile. */
 #define SL_DIM(n) ((n) > 0 ? (n) : 1)
@@ -54,6 +63,12 @@ typedef struct SLModel {
     int initial;
     /* warning-level assertions currently failing (logged once per failure) */
     int warned[SL_DIM(NA)];
+    /* Linear systems whose matrix only changes at events (switch modes,
+     * parameters) keep their matrix and LU factors here and refactor only
+     * when an entry changed. */
+    double lu[SL_DIM(NLU)];
+    int lu_piv[SL_DIM(NLP)];
+    int lu_valid[SL_DIM(NLS)];
     /* Set by the generated code (through sl_log_error) when an evaluation
      * fails; the runtime then returns fmi2Error. */
     int failed;
@@ -113,6 +128,10 @@ void sl_log_warning(SLModel *m, const char *fmt, ...);
 /* Solve A x = b in place (A is n*n row-major, overwritten by its LU factors,
  * b by x) with partial pivoting.  Returns 0, or nonzero if A is singular. */
 int sl_solve_linear(int n, double *A, double *b);
+/* LU factorization with scaled partial pivoting of A (n*n row-major, in
+ * place) and the solution with its factors; see linalg.c. */
+int sl_lu_factor(int n, double *A, int *piv);
+void sl_lu_solve(int n, const double *LU, const int *piv, double *b);
 /* Solve the nonlinear system 0 = f(x) for the variables r[vrs[0..n-1]] by
  * damped Newton iteration from their current values; residual(m, f) and
  * jacobian(m, J) (n*n row-major) evaluate at the values in r.  Returns 0, or
