@@ -2,8 +2,13 @@
 
 __version__ = "0.1.0"
 
-from .errors import ModelError, ServoLabError, StructureError, ToolchainError, UnsupportedError  # noqa: E402
+from .errors import (ConfigurationError, ControllerError, CosimulationError, FMUError,  # noqa: E402
+                     ModelError, ServoLabError, StructureError, ToolchainError, UnsupportedError)
 from .fmu import build_fmu  # noqa: E402
+from .cosim import CosimResult, cosimulate  # noqa: E402
+from . import control, sensors  # noqa: E402
+from . import analysis  # noqa: E402
 
-__all__ = ["__version__", "build_fmu", "ServoLabError", "ModelError", "UnsupportedError",
-           "StructureError", "ToolchainError"]
+__all__ = ["__version__", "build_fmu", "cosimulate", "CosimResult", "control", "sensors",
+           "ServoLabError", "ModelError", "UnsupportedError", "StructureError", "ToolchainError",
+           "ConfigurationError", "CosimulationError", "ControllerError", "FMUError"]
