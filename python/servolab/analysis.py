@@ -22,10 +22,11 @@ measurement ``y[k] = y(t_k)`` is taken *before* ``u[k]`` takes effect.
   past inputs become states; the result is a plain ``control.StateSpace`` with
   ``dt = Ts`` and no direct feedthrough.
 * A controller is given to the prediction functions as its discrete transfer
-  function (``controller.transfer_function()``, see :func:`controller_parts`).
-  Internally it is brought into the two-input form ``u = K_r(z) r + K_y(z) y``
-  (reference and measurement); the loop gain broken at the plant input is
-  ``L(z) = -K_y(z) P(z)`` and the closed loop ``T(z) = K_r P / (1 + L)``.
+  function (``controller.transfer_function(kind="both")``, see
+  :func:`controller_state_space`).  It is brought into one minimal two-input
+  state space ``u = K_r(z) r + K_y(z) y`` (reference and measurement); the loop
+  gain broken at the plant input is ``L(z) = -K_y(z) P(z)`` and the closed loop
+  ``T(z) = K_r P / (1 + L)``.
 * :func:`step_metrics` uses the definitions of ``control.step_info`` (first
   sample at or beyond the rise limits, settling = first sample after the last
   one outside the band), so both agree on the same data.
@@ -49,6 +50,7 @@ __all__ = [
     "linearize",
     "discretize",
     "controller_parts",
+    "controller_state_space",
     "LoopPrediction",
     "predict_loop",
     "predict_step",
@@ -298,8 +300,6 @@ def linearize(fmu, inputs, outputs, operating_point=None, *, start_values=None, 
             unknown = dx_vr + y_vr
             known = x_vr + u_vr
             for j in range(nx + nu):
-                seed = [0.0] * len(known)
-                seed[j] = 1.0
                 col = np.array(model.getDirectionalDerivative(unknown, [known[j]], [1.0]))
                 if j < nx:
                     A[:, j], C[:, j] = col[:nx], col[nx:]
@@ -444,42 +444,146 @@ def discretize(plant, sample_period, delay=0.0):
 # loop prediction
 # --------------------------------------------------------------------------------------
 
-def controller_parts(controller, sample_period=None):
-    """(K_r, K_y): discrete state-space parts of ``u = K_r(z) r + K_y(z) y``.
-
-    `controller` is an object with ``transfer_function()`` (servolab.control
-    controllers), a discrete ``control`` LTI system, or a pair ``(K_r, K_y)``.
-    A SISO system ``K`` is error feedback ``u = K (r - y)``: ``(K, -K)``.  A
-    system with two inputs is read as inputs ``(r, y)``.
-    """
+def _controller_object(controller):
     import control
 
     obj = controller
     if hasattr(obj, "transfer_function") and not isinstance(obj, control.LTI):
-        obj = obj.transfer_function()
+        try:        # servolab.control.PID: the 1x2 system [C_r, -C_y] from (r, y)
+            obj = obj.transfer_function(kind="both")
+        except TypeError:
+            obj = obj.transfer_function()
+    return obj
+
+
+def controller_state_space(controller, sample_period=None):
+    """The controller as one minimal discrete state space from ``(r, y)`` to ``u``.
+
+    `controller` is an object with ``transfer_function()`` (servolab.control
+    controllers: ``transfer_function(kind="both")`` is used when accepted, so
+    derivative on measurement is honoured), a discrete ``control`` LTI
+    system, or a pair ``(K_r, K_y)`` meaning ``u = K_r r + K_y y``.  A SISO
+    system ``K`` is error feedback ``u = K (r - y)``, i.e. ``(K, -K)``; a
+    system with two inputs is read as inputs ``(r, y)``.
+
+    Transfer functions are put over a common denominator (the larger one when
+    it contains the other) and realized in observable canonical form; the
+    result is then reduced to its controllable and observable part, so a pole
+    shared by both channels (a PID's integrator) appears once in the loop --
+    a non-minimal realization would leave an uncancelled closed-loop pole at
+    ``z = 1``.
+    """
+    import control
+
+    obj = _controller_object(controller)
     if isinstance(obj, (tuple, list)) and len(obj) == 2:
-        Kr, Ky = (control.ss(k) if isinstance(k, control.LTI) else None for k in obj)
-        if Kr is None or Ky is None:
-            raise AnalysisError("controller_parts: a pair must hold two LTI systems")
+        if not all(isinstance(k, control.LTI) for k in obj):
+            raise AnalysisError("controller_state_space: a pair must hold two LTI systems")
+        K = _common_denominator_ss(obj[0], obj[1])
     elif isinstance(obj, control.LTI):
-        K = control.ss(obj)
-        if K.ninputs == 1 and K.noutputs == 1:
-            Kr, Ky = K, -K
-        elif K.ninputs == 2 and K.noutputs == 1:
-            Kr, Ky = K[0, 0], K[0, 1]
-        else:
-            raise AnalysisError(f"controller_parts: expected 1 or 2 inputs and 1 output, got "
-                                f"{K.ninputs} inputs and {K.noutputs} outputs")
+        if obj.noutputs != 1 or obj.ninputs not in (1, 2):
+            raise AnalysisError(f"controller_state_space: expected 1 or 2 inputs and 1 output, "
+                                f"got {obj.ninputs} inputs and {obj.noutputs} outputs")
+        if obj.ninputs == 1:
+            K = _common_denominator_ss(obj, -obj)
+        elif isinstance(obj, control.StateSpace):
+            K = obj
+        else:     # MIMO tf -> ss needs slycot: column by column
+            K = _common_denominator_ss(obj[0, 0], obj[0, 1])
     else:
-        raise AnalysisError(f"controller_parts: cannot read a transfer function from {controller!r}")
-    for K in (Kr, Ky):
-        if K.isctime(strict=True):
-            raise AnalysisError("controller_parts: the controller must be discrete-time")
-        if sample_period is not None and K.dt not in (True, None) and \
-                not math.isclose(float(K.dt), float(sample_period), rel_tol=1e-9):
-            raise AnalysisError(f"controller_parts: controller sample period {K.dt} differs "
-                                f"from the plant's {sample_period}")
-    return Kr, Ky
+        raise AnalysisError(f"controller_state_space: cannot read a transfer function from "
+                            f"{controller!r}")
+    if K.isctime(strict=True):
+        raise AnalysisError("controller_state_space: the controller must be discrete-time")
+    if sample_period is not None and K.dt not in (True, None) and \
+            not math.isclose(float(K.dt), float(sample_period), rel_tol=1e-9):
+        raise AnalysisError(f"controller_state_space: controller sample period {K.dt} differs "
+                            f"from the plant's {sample_period}")
+    dt = K.dt if sample_period is None or K.dt not in (True, None) else float(sample_period)
+    A, B, C, D = _minimal(*_mats(K))
+    return control.ss(A, B, C, D, dt, inputs=["r", "y"], outputs=["u"])
+
+
+def controller_parts(controller, sample_period=None):
+    """(K_r, K_y): the two channels of ``u = K_r(z) r + K_y(z) y`` (state spaces
+    sharing the states of :func:`controller_state_space`)."""
+    K = controller_state_space(controller, sample_period)
+    return K[0, 0], K[0, 1]
+
+
+def _tf_coeffs(sys):
+    import control
+    tf = control.tf(sys)
+    num = np.atleast_1d(np.asarray(tf.num[0][0], dtype=float))
+    den = np.atleast_1d(np.asarray(tf.den[0][0], dtype=float))
+    num = np.trim_zeros(num, "f") if np.any(num) else np.zeros(1)
+    den = np.trim_zeros(den, "f")
+    return num / den[0], den / den[0]
+
+
+def _divides(big, small, rtol=1e-9):
+    q, rem = np.polydiv(big, small)
+    return q if np.max(np.abs(rem), initial=0.0) <= rtol * np.max(np.abs(big)) else None
+
+
+def _common_denominator_ss(Kr, Ky):
+    """2-input observable-canonical realization of [Kr, Ky] over a common denominator."""
+    import control
+
+    dt = Kr.dt if Kr.dt not in (None, True) else Ky.dt
+    (nr, dr), (ny, dy) = _tf_coeffs(Kr), _tf_coeffs(Ky)
+    den = nums = None
+    if dr.size >= dy.size:
+        q = _divides(dr, dy)
+        if q is not None:
+            den, nums = dr, [nr, np.polymul(ny, q)]
+    else:
+        q = _divides(dy, dr)
+        if q is not None:
+            den, nums = dy, [np.polymul(nr, q), ny]
+    if den is None:
+        den = np.polymul(dr, dy)
+        nums = [np.polymul(nr, dy), np.polymul(ny, dr)]
+    n = den.size - 1
+    Dk = np.zeros((1, 2))
+    Bk = np.zeros((n, 2))
+    for j, num in enumerate(nums):
+        if num.size > den.size:
+            raise AnalysisError("controller_state_space: the controller is not proper")
+        num = np.concatenate([np.zeros(den.size - num.size), num])
+        Dk[0, j] = num[0]
+        Bk[:, j] = (num - num[0] * den)[1:]
+    Ak = np.zeros((n, n))
+    Ck = np.zeros((1, n))
+    if n:
+        Ak[:, 0] = -den[1:]
+        Ak[:-1, 1:] = np.eye(n - 1)
+        Ck[0, 0] = 1.0
+    return control.ss(Ak, Bk, Ck, Dk, dt)
+
+
+def _minimal(A, B, C, D, rtol=1e-9):
+    """Controllable and observable part of (A, B, C, D) (Kalman decomposition by SVD of
+    the Krylov matrices; the discarded subspaces are A-invariant)."""
+    def reduce(A, B, C):
+        n = A.shape[0]
+        if n == 0:
+            return A, B, C
+        blocks, M = [], B
+        for _ in range(n):
+            blocks.append(M)
+            M = A @ M
+        K = np.hstack(blocks)
+        scale = np.max(np.abs(K)) or 1.0
+        U, sv, _ = np.linalg.svd(K / scale)
+        r = int(np.sum(sv > rtol * (sv[0] if sv.size else 1.0)))
+        if r == n:
+            return A, B, C
+        Ur = U[:, :r]
+        return Ur.T @ A @ Ur, Ur.T @ B, C @ Ur
+    A, B, C = reduce(A, B, C)                      # controllable part
+    At, Ct, Bt = reduce(A.T, C.T, B.T)             # observable part (dual)
+    return At.T, Bt.T, Ct.T, D
 
 
 def _mats(sys):
@@ -521,8 +625,12 @@ class LoopPrediction:
     def margins(self):
         """(gain margin, phase margin [deg], gm crossover, pm crossover [rad/s]) of the loop
         gain (``control.stability_margins``)."""
+        import warnings
+
         import control
-        gm, pm, _, wpc, wgc, _ = control.stability_margins(self.loop_gain, returnall=False)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            gm, pm, _, wpc, wgc, _ = control.stability_margins(self.loop_gain, returnall=False)
         return float(gm), float(pm), float(wpc), float(wgc)
 
 
@@ -534,7 +642,7 @@ def predict_loop(plant, controller, sample_period, delay=0.0, output=None, input
     plant : control.StateSpace
         Continuous plant; if it has several inputs/outputs, `input` and
         `output` select the command and the measured signal by name.
-    controller : see :func:`controller_parts`
+    controller : see :func:`controller_state_space`
     sample_period, delay : float
         Ts and the computation delay (any d >= 0, exact).
 
@@ -553,26 +661,17 @@ def predict_loop(plant, controller, sample_period, delay=0.0, output=None, input
         raise AnalysisError("predict_loop: select one input and one output of the plant")
     Ts = float(sample_period)
     P = discretize(sys, Ts, delay)
-    Kr, Ky = controller_parts(controller, Ts)
+    K = controller_state_space(controller, Ts)
+    Kr, Ky = K[0, 0], K[0, 1]
     Ap, Bp, Cp, _ = _mats(P)
-    Ar, Br_, Cr, Dr = _mats(Kr)
-    Ay, By, Cy, Dy = _mats(Ky)
-    npl, nr, ny_ = Ap.shape[0], Ar.shape[0], Ay.shape[0]
-    # u = Cr xr + Dr r + Cy xy + Dy y, y = Cp xp (P has no feedthrough)
-    A = np.zeros((npl + nr + ny_,) * 2)
-    B = np.zeros((npl + nr + ny_, 1))
-    sp, sr, sy = slice(0, npl), slice(npl, npl + nr), slice(npl + nr, npl + nr + ny_)
-    A[sp, sp] = Ap + Bp @ Dy @ Cp
-    A[sp, sr] = Bp @ Cr
-    A[sp, sy] = Bp @ Cy
-    B[sp] = Bp @ Dr
-    A[sr, sr] = Ar
-    B[sr] = Br_
-    A[sy, sp] = By @ Cp
-    A[sy, sy] = Ay
-    Cy_out = np.hstack([Cp, np.zeros((1, nr + ny_))])
-    Cu_out = np.hstack([Dy @ Cp, Cr, Cy])
-    C = np.vstack([Cy_out, Cu_out])
+    Ac, Bc, Cc, Dc = _mats(K)
+    npl, nc = Ap.shape[0], Ac.shape[0]
+    Bcr, Bcy = Bc[:, :1], Bc[:, 1:]
+    Dr, Dy = Dc[:, :1], Dc[:, 1:]
+    # u = Cc xc + Dr r + Dy y, y = Cp xp (P has no feedthrough)
+    A = np.block([[Ap + Bp @ Dy @ Cp, Bp @ Cc], [Bcy @ Cp, Ac]])
+    B = np.vstack([Bp @ Dr, Bcr])
+    C = np.vstack([np.hstack([Cp, np.zeros((1, nc))]), np.hstack([Dy @ Cp, Cc])])
     D = np.vstack([np.zeros((1, 1)), Dr])
     T = control.ss(A, B, C, D, Ts, inputs=["r"], outputs=["y", "u"])
     Lg = -control.series(P, Ky)
@@ -581,11 +680,9 @@ def predict_loop(plant, controller, sample_period, delay=0.0, output=None, input
 
 
 def predict_step(prediction, n_samples, step=1.0, initial=0.0):
-    """Predicted step response at the samples.
-
-    Returns ``(t, y, u)`` for ``r[k] = initial + step`` (k >= 0) from rest (the
-    plant at ``initial``... i.e. a linear model, so ``y = initial + step*h``):
-    ``t[k] = k*Ts``, k = 0 .. n_samples-1.
+    """Predicted step response at the samples: ``(t, y, u)`` with ``t[k] = k*Ts``
+    (k = 0 .. n_samples-1) for the reference ``r[k] = step`` from rest, offset by
+    `initial` (the model is linear: ``y = initial + step*h``).
     """
     import control
 
@@ -722,7 +819,11 @@ def measure_frequency_response(fmu, controller, frequencies, *, measured, comman
     mode : {"both", "closed_loop", "loop_gain"}
         "both": two separate runs per frequency (reference only, injection only).
     set_reference : callable(controller, value), optional
-        How to set the reference; default sets ``controller.setpoint``.
+        How to set the reference; default sets ``controller.setpoint``
+        (restored after each run).
+    output_interval : float, optional
+        Fine trace spacing of the runs; default the sample period (only the
+        samples are used).
 
     Returns
     -------
@@ -754,9 +855,14 @@ def measure_frequency_response(fmu, controller, frequencies, *, measured, comman
             runs.append(("L", 0.0, injection_amplitude))
         for kind, ra, ia in runs:
             exc = _Excited(controller, command, setref, f, ra, ia)
-            res = cosim.cosimulate(fmu, exc, stop_time=stop + 0.5 * Ts, start_values=start_values,
-                                   sensors=sensors, delay=delay,
-                                   output_interval=output_interval)
+            saved = getattr(controller, "setpoint", None)
+            try:
+                res = cosim.cosimulate(fmu, exc, stop_time=stop + 0.5 * Ts,
+                                       start_values=start_values, sensors=sensors, delay=delay,
+                                       output_interval=output_interval or Ts)
+            finally:
+                if ra and hasattr(controller, "setpoint"):
+                    controller.setpoint = saved
             s = res.samples
             ts = np.asarray(s["time"], dtype=float)
             sel = (ts >= t0 - 1e-12) & (ts < stop - 1e-9 * Ts)
