@@ -19,6 +19,7 @@ __all__ = ["generate_config_h", "generate_model_c", "c_string", "SOLVER_METHODS"
 #: Solvers of the runtime's co-simulation, chosen per model by the annotation
 #: ``__servolab(solver="rosenbrock")`` (runtime/solver.h, SL_SOLVER_METHOD).
 SOLVER_METHODS = {"dopri5": 0, "rosenbrock": 1}
+_MAX_WHEN_ROUNDS = 50
 
 _TYPE_CODE = {"Real": "SL_REAL", "Integer": "SL_INTEGER", "Boolean": "SL_BOOLEAN"}
 _CAUSALITY_CODE = {"parameter": "SL_PARAMETER", "calculatedParameter": "SL_CALCULATED", "input": "SL_INPUT",
@@ -344,7 +345,7 @@ def when_triggers(model):
 
 def _update_relations(model, c, vr):
     """model_update_relations: one event iteration step (see model.h)."""
-    body = ["    int changed = 0, value;", "    double next_value;"]
+    body = ["    int changed = 0, value;"]
     body += [f"    V({vr[pre]}) = V({vr[x]});" for pre, x in model.pre_of.items()]
     for k, rel in enumerate(model.relations):
         body.append(f"    value = ({c(rel.lhs)}) {rel.op} ({c(rel.rhs)});")
@@ -361,19 +362,42 @@ def _update_relations(model, c, vr):
             body.append(f"    if (m->initial) m->cond_prev[{j}] = value;")
         body.append(f"    fire[{j}] = value && !m->cond_prev[{j}];")
         body.append(f"    m->cond_prev[{j}] = value;")
+    apply = []
     targets = list(dict.fromkeys(w.target for w in model.when_assignments))
     for target in targets:
         clauses = [w for w in model.when_assignments if w.target == target]
         keyword = "if"
         for w in clauses:
             cond = " || ".join(f"fire[{triggers.index(t)}]" for t in w.triggers)
-            body.append(f"    {keyword} ({cond}) {{ /* {_comment([target])} = ... at {_comment(str(w.location))} */")
-            body.append(f"        next_value = {c(w.expr)};")
-            body.append(f"        if (next_value != V({vr[target]})) {{ V({vr[target]}) = next_value; changed++; }}")
-            body.append("    }")
+            apply.append(f"    {keyword} ({cond}) {{ /* {_comment([target])} = ... at {_comment(str(w.location))} */")
+            apply.append(f"        next_value = {c(w.expr)};")
+            apply.append(f"        if (next_value != V({vr[target]})) {{ V({vr[target]}) = next_value; changed++; }}")
+            apply.append("    }")
             keyword = "else if"
-    body += ["    (void)value;", "    (void)next_value;", "    return changed;"]
-    return "int model_update_relations(SLModel *m)\n{\n" + "\n".join(body) + "\n}\n"
+    if triggers:
+        # The equations of a firing clause hold together with the continuous
+        # ones at the event instant: iterate them with model_evaluate until
+        # the assigned values are consistent (clause equations may use
+        # variables computed from other assigned ones).
+        any_fire = " || ".join(f"fire[{j}]" for j in range(len(triggers)))
+        body += [f"    if ({any_fire}) {{",
+                 "        int round, assigned;",
+                 f"        for (round = 0; round < {_MAX_WHEN_ROUNDS}; ++round) {{",
+                 "            assigned = apply_when_clauses(m, fire);",
+                 "            if (assigned == 0) break;",
+                 "            changed += assigned;",
+                 "            if (model_evaluate(m)) return changed;",
+                 "        }",
+                 f"        if (round == {_MAX_WHEN_ROUNDS})",
+                 "            sl_log_error(m, \"when-clauses at t = %.17g do not reach consistent values\", m->time);",
+                 "    }"]
+    body += ["    (void)value;", "    return changed;"]
+    helper = ""
+    if triggers:
+        helper = ("static int apply_when_clauses(SLModel *m, const int *fire)\n{\n"
+                  "    int changed = 0;\n    double next_value;\n" + "\n".join(apply)
+                  + "\n    return changed;\n}\n\n")
+    return helper + "int model_update_relations(SLModel *m)\n{\n" + "\n".join(body) + "\n}\n"
 
 
 def _time_instant(rel, constant_symbols):
