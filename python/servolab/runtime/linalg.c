@@ -1,22 +1,25 @@
-/* servolab runtime: dense linear solver for the generated code. */
+/* servolab runtime: dense linear solver for the generated code and the
+ * Rosenbrock solver. */
 #include <math.h>
 #include <float.h>
 #include <stdlib.h>
 #include "model.h"
+#include "solver.h"
 
 #ifndef SL_LINALG_STACK_N   /* systems up to this size need no heap memory */
 #define SL_LINALG_STACK_N 64
 #endif
 
-/* Solve A x = b in place by LU decomposition with scaled partial pivoting
- * (rows are implicitly equilibrated by their largest absolute entry, so the
- * result and the singularity test do not depend on the units of each
- * equation).  A is n*n row-major and is overwritten by its (row-permuted) LU
- * factors; b is overwritten by the solution.
- * Returns 0 on success, or k+1 if the matrix is numerically singular at
- * elimination step k: a zero row, a NaN/Inf entry, or a scaled pivot
- * |a_pk| / rowmax_p <= n * DBL_EPSILON. */
-int sl_solve_linear(int n, double *A, double *b)
+/* LU factorization with scaled partial pivoting (rows are implicitly
+ * equilibrated by their largest absolute entry, so the pivot choice and the
+ * singularity test do not depend on the units of each equation).
+ * A (n*n row-major) is overwritten by the row-permuted factors: the unit
+ * lower triangle L below the diagonal, U on and above it.  piv[k] is the
+ * row exchanged with row k at elimination step k (LAPACK-style interchange
+ * sequence).  Returns 0 on success, or k+1 if the matrix is numerically
+ * singular at elimination step k: a zero row, a NaN/Inf entry (reported as
+ * 1), or a scaled pivot |a_pk| / rowmax_p <= n * DBL_EPSILON. */
+int sl_lu_factor(int n, double *A, int *piv)
 {
     int i, j, k, status = 0;
     double scale_stack[SL_LINALG_STACK_N];
@@ -48,33 +51,66 @@ int sl_solve_linear(int n, double *A, double *b)
             double v = fabs(A[i * n + k]) * scale[i];
             if (v > pmax) { pmax = v; p = i; }
         }
+        piv[k] = p;
         if (!(pmax > thresh)) { status = k + 1; goto done; }
         if (p != k) {
             double tmp;
             for (j = 0; j < n; j++) {
                 tmp = A[k * n + j]; A[k * n + j] = A[p * n + j]; A[p * n + j] = tmp;
             }
-            tmp = b[k]; b[k] = b[p]; b[p] = tmp;
             tmp = scale[k]; scale[k] = scale[p]; scale[p] = tmp;
         }
         {
-            double piv = A[k * n + k];
+            double pv = A[k * n + k];
             for (i = k + 1; i < n; i++) {
-                double l = A[i * n + k] / piv;
+                double l = A[i * n + k] / pv;
                 A[i * n + k] = l;
-                if (l != 0.0) {
+                if (l != 0.0)
                     for (j = k + 1; j < n; j++) A[i * n + j] -= l * A[k * n + j];
-                    b[i] -= l * b[k];
-                }
             }
         }
     }
-    for (i = n - 1; i >= 0; i--) {
-        double s = b[i];
-        for (j = i + 1; j < n; j++) s -= A[i * n + j] * b[j];
-        b[i] = s / A[i * n + i];
-    }
 done:
     if (scale != scale_stack) free(scale);
+    return status;
+}
+
+/* Solve A x = b with the factors from a successful sl_lu_factor; b is
+ * overwritten by x.  LU and piv are not changed (any number of right-hand
+ * sides). */
+void sl_lu_solve(int n, const double *LU, const int *piv, double *b)
+{
+    int i, j;
+    for (i = 0; i < n; i++) {       /* apply the interchanges */
+        int p = piv[i];
+        if (p != i) { double tmp = b[i]; b[i] = b[p]; b[p] = tmp; }
+    }
+    for (i = 1; i < n; i++) {       /* forward substitution, unit L */
+        double s = b[i];
+        for (j = 0; j < i; j++) s -= LU[i * n + j] * b[j];
+        b[i] = s;
+    }
+    for (i = n - 1; i >= 0; i--) {  /* back substitution */
+        double s = b[i];
+        for (j = i + 1; j < n; j++) s -= LU[i * n + j] * b[j];
+        b[i] = s / LU[i * n + i];
+    }
+}
+
+/* Solve A x = b in place (see model.h): A is overwritten by its LU factors,
+ * b by the solution.  Returns 0, or the nonzero code of sl_lu_factor. */
+int sl_solve_linear(int n, double *A, double *b)
+{
+    int piv_stack[SL_LINALG_STACK_N];
+    int *piv = piv_stack;
+    int status;
+    if (n <= 0) return 0;
+    if (n > SL_LINALG_STACK_N) {
+        piv = (int *)malloc(sizeof(int) * (size_t)n);
+        if (!piv) return 1;
+    }
+    status = sl_lu_factor(n, A, piv);
+    if (status == 0) sl_lu_solve(n, A, piv, b);
+    if (piv != piv_stack) free(piv);
     return status;
 }

@@ -45,10 +45,50 @@
 #define D6 (-1453857185.0 / 822651844.0)
 #define D7 (69997945.0 / 29380423.0)
 
+/* ---- RODAS4 coefficients ------------------------------------------------
+ * Hairer & Wanner, Solving Ordinary Differential Equations II, 2nd ed.
+ * (Springer 1996), Sect. IV.7, the coefficient set of their code RODAS
+ * (METH=1), in the transformed variables U_i = sum_j gamma_ij h k_j, i.e.
+ *   (I/(h*gamma) - J) U_i = f(t + c_i h, x0 + sum_j<i a_ij U_j)
+ *                           + sum_j<i (c_ij / h) U_j + h d_i df/dt,
+ *   x1 = x0 + sum_j<5 a_5j U_j + U_5 + U_6  (stiffly accurate, c_5 = c_6 = 1),
+ *   embedded 3rd-order solution x1 - U_6 (the argument of stage 6),
+ *   dense output x(t0 + s h) = (1-s) x0 + s (x1 + (1-s)(H2 + s H3)),
+ *   H2 = sum_j<=5 h2_j U_j, H3 = sum_j<=5 h3_j U_j.
+ * Checked (scratch script): recovering the classical form alpha = A Gamma,
+ * b = m Gamma, Gamma^-1 = I/gamma - C gives sum alpha_ij = c_i,
+ * sum gamma_ij = d_i and all 8 Rosenbrock order conditions up to order 4
+ * (HW II, Table IV.7.1) to 1e-15, the embedded ones up to order 3, R(inf)=0
+ * for both; empirical orders 4 (solution), 3 (dense output, local O(h^4)).
+ * Row 5 of a (stage 6) is a_4j, 1: U_6 is evaluated at x1 - U_6. */
+#define RO_GAMMA 0.25
+static const double ro_c[6] = { 0.0, 0.386, 0.21, 0.63, 1.0, 1.0 };
+static const double ro_d[6] = { 0.25, -0.1043, 0.1035, -0.0362, 0.0, 0.0 };
+static const double ro_a[6][5] = {
+    { 0.0, 0.0, 0.0, 0.0, 0.0 },
+    { 1.544, 0.0, 0.0, 0.0, 0.0 },
+    { 0.9466785280815826, 0.2557011698983284, 0.0, 0.0, 0.0 },
+    { 3.314825187068521, 2.896124015972201, 0.9986419139977817, 0.0, 0.0 },
+    { 1.221224509226641, 6.019134481288629, 12.53708332932087, -0.6878860361058950, 0.0 },
+    { 1.221224509226641, 6.019134481288629, 12.53708332932087, -0.6878860361058950, 1.0 } };
+static const double ro_cc[6][5] = {
+    { 0.0, 0.0, 0.0, 0.0, 0.0 },
+    { -5.6688, 0.0, 0.0, 0.0, 0.0 },
+    { -2.430093356833875, -0.2063599157091915, 0.0, 0.0, 0.0 },
+    { -0.1073529058151375, -9.594562251023355, -20.47028614809616, 0.0, 0.0 },
+    { 7.496443313967647, -10.24680431464352, -33.99990352819905, 11.70890893206160, 0.0 },
+    { 8.083246795921522, -7.981132988064893, -31.52159432874371, 16.31930543123136,
+      -6.058818238834054 } };
+static const double ro_h2[5] = { 10.12623508344586, -7.487995877610167, -34.80091861555747,
+                                 -7.992771707568823, 1.025137723295662 };
+static const double ro_h3[5] = { -0.6762803392801253, 6.087714651680015, 16.43084320892478,
+                                 24.76722511418386, -6.594389125716872 };
+
 /* step-size controller */
 #define SAFETY 0.9
 #define FAC_MIN 0.2
-#define FAC_MAX 10.0
+/* step reduction after a failed (singular) Rosenbrock matrix */
+#define FAC_SINGULAR 0.25
 
 /* ---- helpers ------------------------------------------------------------ */
 
@@ -84,7 +124,7 @@ static int eval_at(SLSolver *s, SLModel *m, double t, const double *x, double *f
     return 0;
 }
 
-static void dense(const SLSolver *s, double theta, double *x)
+static void dopri_dense(const SLSolver *s, double theta, double *x)
 {
     int i;
     double th1 = 1.0 - theta;
@@ -130,6 +170,7 @@ void sl_solver_init(SLSolver *s, double rtol)
     s->atol = rtol * SL_ATOL_SCALE;
     s->h = 0.0;
     s->last_event_time = -DBL_MAX;
+    s->method = SL_SOLVER_METHOD;
 }
 
 /* Initial step size (Hairer, Norsett, Wanner, Solving ODE I, II.4), limited
@@ -164,15 +205,46 @@ static int initial_step(SLSolver *s, SLModel *m, double t, double hmax, double *
     return 0;
 }
 
-/* One Dormand-Prince step from (t, x0) with k[0] = f(t, x0) to t1 = t + h.
- * Leaves x1, k[1..6] and the model evaluated at (t1, x1).  Returns the error
- * norm in *err, or -1 on evaluation failure. */
+/* Weighted RMS norm of the error estimate e (see solver.h); NaN -> huge. */
+static double error_norm(const SLSolver *s, const double *e)
+{
+    int i;
+    double sum = 0.0, err;
+    for (i = 0; i < NX; i++) {
+        double sk = s->atol + s->rtol * fmax(fabs(s->x0[i]), fabs(s->x1[i]));
+        sum += (e[i] / sk) * (e[i] / sk);
+    }
+    err = NX > 0 ? sqrt(sum / NX) : 0.0;
+    (void)e;
+    if (!(err == err)) err = 1e10; /* NaN guard (cannot normally happen) */
+    return err;
+}
+
+/* ---- method interface -----------------------------------------------------
+ * step(s, m, t, h, t1, &err): one step from (t, x0) with k[0] = f(t, x0) to
+ *   t1 (h = t1 - t).  Leaves x1, f1 = f(t1, x1) and the model evaluated at
+ *   (t1, x1); the error norm in *err.  Returns 0, -1 on evaluation failure
+ *   (logged: fatal), or 1 if the step cannot be done with this h (retry with
+ *   a smaller one).
+ * prepare_dense(s, h): dense output coefficients of the last step (called
+ *   only after an accepted step, before dense()).
+ * dense(s, theta, x): x(t + theta*h), 0 <= theta <= 1.
+ * err_exp: exponent of the controller, 1 / (order of the embedded method + 1).
+ */
+typedef struct {
+    int (*step)(SLSolver *s, SLModel *m, double t, double h, double t1, double *err);
+    void (*prepare_dense)(SLSolver *s, double h);
+    void (*dense)(const SLSolver *s, double theta, double *x);
+    double err_exp, fac_max;
+} SLMethod;
+
+/* ---- Dormand-Prince 5(4) ------------------------------------------------- */
+
 static int dopri_step(SLSolver *s, SLModel *m, double t, double h, double t1, double *err)
 {
     int i;
     double (*k)[SL_DIM(NX)] = s->k;
-    double *x0 = s->x0, *xt = s->xt, *x1 = s->x1;
-    double sum = 0.0;
+    double *x0 = s->x0, *xt = s->xt, *x1 = s->x1, *f1 = s->f1;
 
     for (i = 0; i < NX; i++) xt[i] = x0[i] + h * A21 * k[0][i];
     if (eval_at(s, m, t + C2 * h, xt, k[1])) return -1;
@@ -190,41 +262,143 @@ static int dopri_step(SLSolver *s, SLModel *m, double t, double h, double t1, do
     for (i = 0; i < NX; i++)
         x1[i] = x0[i] + h * (A71 * k[0][i] + A73 * k[2][i] + A74 * k[3][i] + A75 * k[4][i]
                              + A76 * k[5][i]);
-    if (eval_at(s, m, t1, x1, k[6])) return -1;
+    if (eval_at(s, m, t1, x1, f1)) return -1;
 
-    for (i = 0; i < NX; i++) {
-        double e = h * (E1 * k[0][i] + E3 * k[2][i] + E4 * k[3][i] + E5 * k[4][i]
-                        + E6 * k[5][i] + E7 * k[6][i]);
-        double sk = s->atol + s->rtol * fmax(fabs(x0[i]), fabs(x1[i]));
-        sum += (e / sk) * (e / sk);
-    }
-    *err = NX > 0 ? sqrt(sum / NX) : 0.0;
-    if (!(*err == *err)) *err = 1e10; /* NaN guard (cannot normally happen) */
+    for (i = 0; i < NX; i++)   /* error estimate into xt (no longer needed) */
+        xt[i] = h * (E1 * k[0][i] + E3 * k[2][i] + E4 * k[3][i] + E5 * k[4][i]
+                     + E6 * k[5][i] + E7 * f1[i]);
+    *err = error_norm(s, xt);
     return 0;
 }
 
-static void dense_coefficients(SLSolver *s, double h)
+static void dopri_prepare_dense(SLSolver *s, double h)
 {
     int i;
     double (*k)[SL_DIM(NX)] = s->k;
+    const double *f1 = s->f1;
     for (i = 0; i < NX; i++) {
         double ydiff = s->x1[i] - s->x0[i];
         double bspl = h * k[0][i] - ydiff;
         s->cont[0][i] = s->x0[i];
         s->cont[1][i] = ydiff;
         s->cont[2][i] = bspl;
-        s->cont[3][i] = ydiff - h * k[6][i] - bspl;
+        s->cont[3][i] = ydiff - h * f1[i] - bspl;
         s->cont[4][i] = h * (D1 * k[0][i] + D3 * k[2][i] + D4 * k[3][i] + D5 * k[4][i]
-                             + D6 * k[5][i] + D7 * k[6][i]);
+                             + D6 * k[5][i] + D7 * f1[i]);
     }
+    (void)f1;
 }
+
+/* ---- Rosenbrock RODAS4 ---------------------------------------------------- */
+
+/* Jacobian J = df/dx (jac, row-major: jac[i*NX + j] = df_i/dx_j) and ft = df/dt
+ * at (t, x0) by forward differences from f0 = k[0].  Uses xt and f1 as
+ * scratch. */
+static int rodas_jacobian(SLSolver *s, SLModel *m, double t)
+{
+    int i, j;
+    const double sq = sqrt(DBL_EPSILON);
+    double dt, tt;
+    for (j = 0; j < NX; j++) {
+        double del;
+        copy_x(s->xt, s->x0);
+        del = sq * fmax(fabs(s->x0[j]), 1.0);
+        s->xt[j] = s->x0[j] + del;
+        del = s->xt[j] - s->x0[j];       /* exactly representable increment */
+        if (eval_at(s, m, t, s->xt, s->f1)) return -1;
+        for (i = 0; i < NX; i++) s->jac[i * NX + j] = (s->f1[i] - s->k[0][i]) / del;
+    }
+    /* df/dt: same increment rule as the RODAS code, sqrt(eps * max(1e-5, |t|)) */
+    dt = sqrt(DBL_EPSILON * fmax(1e-5, fabs(t)));
+    tt = t + dt;
+    dt = tt - t;
+    if (eval_at(s, m, tt, s->x0, s->f1)) return -1;
+    for (i = 0; i < NX; i++) s->ft[i] = (s->f1[i] - s->k[0][i]) / dt;
+    s->n_jacobians++;
+    s->jac_valid = 1;
+    return 0;
+}
+
+static int rodas_step(SLSolver *s, SLModel *m, double t, double h, double t1, double *err)
+{
+    int i, j, st;
+    double (*u)[SL_DIM(NX)] = s->k + 1;   /* U_1..U_6 in k[1..6] */
+    double *x0 = s->x0, *xt = s->xt, *fs = s->f1;
+    double fac = 1.0 / (h * RO_GAMMA);
+
+    if (!s->jac_valid && rodas_jacobian(s, m, t)) return -1;
+    /* W = I/(h gamma) - J */
+    for (i = 0; i < NX * NX; i++) s->lu[i] = -s->jac[i];
+    for (i = 0; i < NX; i++) s->lu[i * NX + i] += fac;
+    s->n_lu++;
+    if (sl_lu_factor(NX, s->lu, s->piv)) return 1;
+
+    for (st = 0; st < 6; st++) {
+        double ts = (st >= 4) ? t1 : t + ro_c[st] * h;
+        if (st == 0) {
+            copy_x(fs, s->k[0]);
+        } else {
+            for (i = 0; i < NX; i++) {
+                double v = x0[i];
+                for (j = 0; j < st; j++) v += ro_a[st][j] * u[j][i];
+                xt[i] = v;
+            }
+            if (eval_at(s, m, ts, xt, fs)) return -1;
+        }
+        for (i = 0; i < NX; i++) {
+            double v = fs[i] + h * ro_d[st] * s->ft[i];
+            for (j = 0; j < st; j++) v += (ro_cc[st][j] / h) * u[j][i];
+            u[st][i] = v;
+        }
+        sl_lu_solve(NX, s->lu, s->piv, u[st]);
+    }
+    /* xt holds the stage-6 argument = embedded solution; x1 = xt + U_6 */
+    for (i = 0; i < NX; i++) s->x1[i] = xt[i] + u[5][i];
+    if (eval_at(s, m, t1, s->x1, s->f1)) return -1;
+    *err = error_norm(s, u[5]);
+    return 0;
+}
+
+static void rodas_prepare_dense(SLSolver *s, double h)
+{
+    int i, j;
+    double (*u)[SL_DIM(NX)] = s->k + 1;
+    for (i = 0; i < NX; i++) {
+        double a2 = 0.0, a3 = 0.0;
+        for (j = 0; j < 5; j++) {
+            a2 += ro_h2[j] * u[j][i];
+            a3 += ro_h3[j] * u[j][i];
+        }
+        s->cont[0][i] = s->x0[i];
+        s->cont[1][i] = s->x1[i];
+        s->cont[2][i] = a2;
+        s->cont[3][i] = a3;
+    }
+    (void)h; (void)u;
+}
+
+static void rodas_dense(const SLSolver *s, double theta, double *x)
+{
+    int i;
+    double th1 = 1.0 - theta;
+    for (i = 0; i < NX; i++)
+        x[i] = th1 * s->cont[0][i]
+               + theta * (s->cont[1][i] + th1 * (s->cont[2][i] + theta * s->cont[3][i]));
+    (void)x; (void)th1;
+}
+
+static const SLMethod sl_methods[SL_NUM_METHODS] = {
+    /* SL_METHOD_DOPRI5 */ { dopri_step, dopri_prepare_dense, dopri_dense, 0.2, 10.0 },
+    /* SL_METHOD_RODAS4 */ { rodas_step, rodas_prepare_dense, rodas_dense, 0.25, 6.0 }
+};
 
 /* Locate the earliest indicator crossing in (t0, t1] on the dense output.
  * On entry z0 = indicators at t0 (reference), z1 = at t1 (crossed).
  * Bracket [a, b]: no crossing at a, crossing at b.  Safeguarded secant on
  * the earliest crossing indicator, with bisection whenever the same end is
  * kept twice in a row (Illinois-type safeguard).  Returns *tev = b. */
-static int locate_event(SLSolver *s, SLModel *m, double t0, double h, double t1, double *tev)
+static int locate_event(SLSolver *s, SLModel *m, const SLMethod *meth, double t0, double h,
+                        double t1, double *tev)
 {
     double a = t0, b = t1;
     double za[SL_DIM(NZ)], zb[SL_DIM(NZ)];
@@ -254,7 +428,7 @@ static int locate_event(SLSolver *s, SLModel *m, double t0, double h, double t1,
         if (tc < a + 0.45 * tol) tc = a + 0.45 * tol;
         if (tc > b - 0.45 * tol) tc = b - 0.45 * tol;
         if (!(tc > a && tc < b)) tc = a + 0.5 * w; /* NaN or degenerate */
-        dense(s, (tc - t0) / h, s->xt);
+        meth->dense(s, (tc - t0) / h, s->xt);
         if (eval_at(s, m, tc, s->xt, NULL)) return -1;
         model_event_indicators(m, s->zt);
         changed = crossed(m, s->z0, s->zt);
@@ -291,6 +465,7 @@ static int restart_after_event(SLSolver *s, SLModel *m)
     get_states(m, s->x0);
     get_derivatives(m, s->k[0]);
     model_event_indicators(m, s->z0);
+    s->jac_valid = 0;
     return 0;
 }
 
@@ -300,6 +475,13 @@ static int integrate(SLSolver *s, SLModel *m, double t_end)
     long steps = 0;
     int last_rejected = 0;
     int nchanged;
+    const SLMethod *meth;
+
+    if (s->method < 0 || s->method >= SL_NUM_METHODS) {
+        sl_log_error(m, "solver: unknown method %d", s->method);
+        return -1;
+    }
+    meth = &sl_methods[s->method];
 
     /* Fresh start (inputs may have changed): evaluate, bring relations up to
      * date (an input change may switch a relation), no FSAL reuse. */
@@ -315,11 +497,12 @@ static int integrate(SLSolver *s, SLModel *m, double t_end)
     get_states(m, s->x0);
     get_derivatives(m, s->k[0]);
     model_event_indicators(m, s->z0);
+    s->jac_valid = 0;
     t_next = model_next_time_event(m);
 
     while (t < t_end) {
         double t_stop = t_end, h, h_unclipped, t1, err = 0.0, fac;
-        int clipped = 0, time_event = 0;
+        int clipped = 0, time_event = 0, rc;
 
         if (t_next > t && t_next <= t_end) { t_stop = t_next; time_event = 1; }
 
@@ -337,17 +520,23 @@ static int integrate(SLSolver *s, SLModel *m, double t_end)
             return -1;
         }
 
-        if (dopri_step(s, m, t, h, t1, &err)) return -1;
-        fac = (err > 0.0) ? SAFETY * pow(err, -0.2) : FAC_MAX;
+        rc = meth->step(s, m, t, h, t1, &err);
+        if (rc < 0) return -1;
+        if (rc > 0) fac = FAC_SINGULAR;   /* step impossible with this h */
+        else fac = (err > 0.0) ? SAFETY * pow(err, -meth->err_exp) : meth->fac_max;
 
-        if (err > 1.0) {   /* reject */
+        if (rc > 0 || err > 1.0) {   /* reject */
             s->n_rejected++;
             last_rejected = 1;
-            s->h = h * fmax(FAC_MIN, fmin(1.0, fac));
+            s->h = h * (rc > 0 ? FAC_SINGULAR : fmax(FAC_MIN, fmin(1.0, fac)));
             hmin = 16.0 * DBL_EPSILON * fmax(1.0, fabs(t));
             if (s->h < hmin) {
-                sl_log_error(m, "solver: step size underflow at t=%.17g (h=%g, error norm %g)",
-                             t, s->h, err);
+                if (rc > 0)
+                    sl_log_error(m, "solver: step size underflow at t=%.17g (h=%g): singular "
+                                 "Rosenbrock matrix I/(h*gamma) - df/dx", t, s->h);
+                else
+                    sl_log_error(m, "solver: step size underflow at t=%.17g (h=%g, error norm %g)",
+                                 t, s->h, err);
                 return -1;
             }
             continue;
@@ -356,7 +545,7 @@ static int integrate(SLSolver *s, SLModel *m, double t_end)
         /* accepted step */
         s->n_steps++;
         {
-            double hnew = h * fmax(FAC_MIN, fmin(last_rejected ? 1.0 : FAC_MAX, fac));
+            double hnew = h * fmax(FAC_MIN, fmin(last_rejected ? 1.0 : meth->fac_max, fac));
             /* a step shortened to hit t_stop says little about the step size:
              * keep the earlier suggestion unless the controller allows more */
             if (clipped && h < 0.9 * h_unclipped && hnew < h_unclipped) hnew = h_unclipped;
@@ -367,9 +556,9 @@ static int integrate(SLSolver *s, SLModel *m, double t_end)
 
         if (NZ > 0 && crossed(m, s->z0, s->z1)) {
             double tev;
-            dense_coefficients(s, h);
-            if (locate_event(s, m, t, h, t1, &tev)) return -1;
-            dense(s, (tev - t) / h, s->xt);
+            meth->prepare_dense(s, h);
+            if (locate_event(s, m, meth, t, h, t1, &tev)) return -1;
+            meth->dense(s, (tev - t) / h, s->xt);
             if (tev == t1) copy_x(s->xt, s->x1);
             if (eval_at(s, m, tev, s->xt, NULL)) return -1;
             s->n_state_events++;
@@ -386,8 +575,9 @@ static int integrate(SLSolver *s, SLModel *m, double t_end)
         t = t1;
         s->t_ok = t;
         copy_x(s->x0, s->x1);
-        copy_x(s->k[0], s->k[6]);
+        copy_x(s->k[0], s->f1);
         copy_z(s->z0, s->z1);
+        s->jac_valid = 0;
         if (clipped && time_event && t1 == t_stop) {
             s->n_time_events++;
             sl_rt_log_event(m, "time event at t=%.17g", t);

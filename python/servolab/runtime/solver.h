@@ -1,9 +1,28 @@
 /* servolab runtime: embedded ODE solver for Co-Simulation.
  *
- * Method (compile-time selection through SL_SOLVER; only one so far):
- *   SL_SOLVER_DOPRI5  explicit Dormand-Prince 5(4), FSAL, local extrapolation,
- *                     error-controlled step size, 4th-order dense output
- *                     (used for event location).
+ * Methods (a "step + dense output" pair each; the step-size control, event
+ * location and time-event driver in solver.c is shared by both):
+ *   SL_METHOD_DOPRI5 (0)  explicit Dormand-Prince 5(4), FSAL, local
+ *                     extrapolation, 4th-order dense output.  For non-stiff
+ *                     models (the default).
+ *   SL_METHOD_RODAS4 (1)  Rosenbrock method RODAS4 of Hairer & Wanner
+ *                     (Solving ODE II, 2nd ed. 1996, Sect. IV.7; the
+ *                     coefficient set of their code RODAS, METH=1): order 4
+ *                     with embedded order 3, L-stable and stiffly accurate
+ *                     (both solutions), 3rd-order dense output.  Linearly
+ *                     implicit: per step one LU factorization of
+ *                     W = I/(h*gamma) - J and six solves; J = df/dx by forward
+ *                     differences of model_evaluate (NX evaluations,
+ *                     perturbation sqrt(eps)*max(|x_j|, 1)) and df/dt by a
+ *                     forward difference (1 evaluation), both at the step
+ *                     start and reused only when a step is retried from the
+ *                     same point.  For stiff models (switched power
+ *                     electronics with ideal switches Ron/Goff).  Costs
+ *                     NX + 7 evaluations per step.
+ * Selection: the compile-time macro SL_SOLVER_METHOD (e.g. in config.h;
+ * default 0 = Dormand-Prince) gives the value that sl_solver_init stores in
+ * SLSolver.method; changing s->method after sl_solver_init (before the
+ * next sl_solver_integrate) selects the method at run time.
  *
  * Tolerances: rtol is the relative tolerance from fmi2SetupExperiment (or
  * DEFAULT_TOLERANCE).  The absolute tolerance of every state is
@@ -11,7 +30,7 @@
  * (default SL_ATOL_SCALE = 1e-2, i.e. states are assumed to have a nominal
  * magnitude around 1 and values below 1e-2 are controlled absolutely).  The
  * weighted RMS norm  sqrt(mean((err_i / (atol + rtol*max(|x0_i|,|x1_i|)))^2))
- * must be <= 1 for a step to be accepted.
+ * of the embedded error estimate must be <= 1 for a step to be accepted.
  *
  * Event location: after each accepted step the event indicators at the step
  * start and end are compared (a relation is true iff its indicator is > 0,
@@ -29,12 +48,14 @@
 
 #include "model.h"
 
-#define SL_SOLVER_DOPRI5 1
-#ifndef SL_SOLVER
-#define SL_SOLVER SL_SOLVER_DOPRI5
+#define SL_METHOD_DOPRI5 0
+#define SL_METHOD_RODAS4 1
+#define SL_NUM_METHODS 2
+#ifndef SL_SOLVER_METHOD
+#define SL_SOLVER_METHOD SL_METHOD_DOPRI5
 #endif
-#if SL_SOLVER != SL_SOLVER_DOPRI5
-#error "unknown SL_SOLVER"
+#if SL_SOLVER_METHOD < 0 || SL_SOLVER_METHOD >= SL_NUM_METHODS
+#error "unknown SL_SOLVER_METHOD (0 = Dormand-Prince, 1 = Rosenbrock RODAS4)"
 #endif
 
 #ifndef SL_ATOL_SCALE
@@ -61,7 +82,9 @@
 #define SL_CHATTER_WINDOW (10.0 * SL_EVENT_TOL)
 #endif
 
+/* Plain data only (no pointers): fmi2GetFMUstate copies it by value. */
 typedef struct SLSolver {
+    int method;             /* SL_METHOD_DOPRI5 or SL_METHOD_RODAS4 */
     double rtol, atol;
     double h;               /* step size suggestion kept across calls; 0 = none */
     double t_ok;            /* last time reached with an accepted, consistent state */
@@ -70,14 +93,21 @@ typedef struct SLSolver {
     /* chattering guard */
     double last_event_time;
     long same_time_events;
+    long n_jacobians, n_lu;         /* Rosenbrock only */
     /* work arrays */
     double x0[SL_DIM(NX)], x1[SL_DIM(NX)], xt[SL_DIM(NX)];
-    double k[7][SL_DIM(NX)];
+    double f1[SL_DIM(NX)];        /* f(t1, x1) at the end of a step (FSAL) */
+    double k[7][SL_DIM(NX)];      /* k[0] = f(t, x0); stages (DOPRI) / U_1..U_6 (RODAS) */
     double cont[5][SL_DIM(NX)];   /* dense output coefficients */
     double z0[SL_DIM(NZ)], z1[SL_DIM(NZ)], zt[SL_DIM(NZ)];
+    /* Rosenbrock: Jacobian, df/dt, LU factors of W */
+    int jac_valid;                /* jac, ft belong to the current (t, x0) */
+    double jac[SL_DIM(NX) * SL_DIM(NX)], lu[SL_DIM(NX) * SL_DIM(NX)];
+    double ft[SL_DIM(NX)];
+    int piv[SL_DIM(NX)];
 } SLSolver;
 
-/* Reset statistics and step-size memory. */
+/* Reset statistics and step-size memory; method = SL_SOLVER_METHOD. */
 void sl_solver_init(SLSolver *s, double rtol);
 
 /* Integrate the model from m->time to exactly t_end, handling state and time
@@ -85,6 +115,14 @@ void sl_solver_init(SLSolver *s, double rtol);
  * (already logged) the time and states are reset to the last accepted point
  * s->t_ok (r is then not evaluated) and nonzero is returned. */
 int sl_solver_integrate(SLSolver *s, SLModel *m, double t_end);
+
+/* Provided by linalg.c ------------------------------------------------ */
+/* LU factorization with scaled partial pivoting of A (n*n row-major, in
+ * place) and row interchanges piv[n]; returns 0 or nonzero if singular
+ * (same test and codes as sl_solve_linear). */
+int sl_lu_factor(int n, double *A, int *piv);
+/* Solve with the factors of sl_lu_factor; b (n) is overwritten by x. */
+void sl_lu_solve(int n, const double *LU, const int *piv, double *b);
 
 /* Provided by fmi2.c --------------------------------------------------- */
 /* model_evaluate + failure / NaN / Inf check (logs).  0 on success. */
