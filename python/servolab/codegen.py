@@ -102,6 +102,7 @@ def generate_config_h(model, guid):
         raise UnsupportedError(f"unknown solver '{model.experiment['solver']}' in the __servolab annotation; "
                                f"choose one of {', '.join(SOLVER_METHODS)}")
     lines.append(f"#define SL_SOLVER_METHOD {method}")
+    lines.append(f"#define SL_JACOBIAN_CONSTANT {int(affine_between_events(model))}")
     lines += ["#endif", ""]
     return "\n".join(lines)
 
@@ -252,6 +253,34 @@ def _assertions(model, indices, c, fail_value):
                          f"        if (!m->warned[{k}]) sl_log_warning(m, \"t = %.17g: %s\", m->time, {text});\n"
                          f"        m->warned[{k}] = 1;\n    }} else {{\n        m->warned[{k}] = 0;\n    }}")
     return lines
+
+
+def affine_between_events(model):
+    """True if every evaluation step is affine in the non-held symbols (states, time,
+    inputs, algebraic variables) with coefficients constant between events: then the
+    Jacobian df/dx and df/dt only change at events."""
+    held = _held_symbols(model)
+
+    def affine(expr):
+        expr = sympy.sympify(expr)
+        for pw in expr.atoms(sympy.Piecewise):
+            if any(not (cond.free_symbols <= held) for _, cond in pw.args if cond is not sympy.true):
+                return False
+        varying = [s for s in expr.free_symbols if s not in held]
+        return all(not (sympy.diff(expr, v).free_symbols - held) for v in varying)
+
+    for step in list(model.steps) + list(model.alias_steps):
+        if isinstance(step, Assignment):
+            exprs = [step.expr]
+        elif isinstance(step, LinearSystem):
+            if not all(e.free_symbols <= held for row in step.matrix for e in row):
+                return False
+            exprs = list(step.rhs)
+        else:
+            return False
+        if not all(affine(e) for e in exprs):
+            return False
+    return True
 
 
 def _cache_defines(model):

@@ -162,16 +162,10 @@ static const char *var_name(unsigned vr)
     return (vr < (unsigned)NR && sl_var_name[vr]) ? sl_var_name[vr] : "?";
 }
 
-int sl_rt_evaluate(SLModel *m)
+/* NaN/Inf check of the derivatives, or (all) of every variable. */
+static int check_finite(SLModel *m, int all)
 {
-    int rc, i;
-    m->failed = 0;
-    rc = model_evaluate(m);
-    if (rc || m->failed) {
-        if (!m->failed) sl_log_error(m, "model evaluation failed at t=%.17g", m->time);
-        m->failed = 1;
-        return -1;
-    }
+    int i;
     for (i = 0; i < NX; i++) {
         double v = m->r[sl_derivative_vr[i]];
         if (!(fabs(v) <= DBL_MAX)) {
@@ -180,7 +174,7 @@ int sl_rt_evaluate(SLModel *m)
             return -1;
         }
     }
-    for (i = 0; i < NR; i++) {
+    for (i = 0; all && i < NR; i++) {
         double v = m->r[i];
         if (!(fabs(v) <= DBL_MAX)) {
             sl_log_error(m, "variable %s = %g (not finite) at t=%.17g", var_name((unsigned)i),
@@ -190,6 +184,27 @@ int sl_rt_evaluate(SLModel *m)
     }
     return 0;
 }
+
+static int evaluate(SLModel *m, int check_all)
+{
+    int rc;
+    m->failed = 0;
+    rc = model_evaluate(m);
+    if (rc || m->failed) {
+        if (!m->failed) sl_log_error(m, "model evaluation failed at t=%.17g", m->time);
+        m->failed = 1;
+        return -1;
+    }
+    return check_finite(m, check_all);
+}
+
+int sl_rt_evaluate(SLModel *m) { return evaluate(m, 1); }
+
+/* The solver's inner evaluations check only the derivatives; every variable is
+ * checked at the communication points (sl_rt_check_finite) and at events. */
+int sl_rt_evaluate_derivatives(SLModel *m) { return evaluate(m, 0); }
+
+int sl_rt_check_finite(SLModel *m) { return check_finite(m, 1); }
 
 /* Expects r evaluated.  Returns the number of relation-update rounds that
  * changed something (0: relations were already consistent), -1 on error. */
@@ -988,6 +1003,10 @@ fmi2Status fmi2DoStep(fmi2Component comp, fmi2Real currentCommunicationPoint,
         return fail(c);
     }
     m->time = t_end;
+    if (sl_rt_check_finite(m)) {
+        c->d.dirty = 1;
+        return fail(c);
+    }
     c->d.dirty = 0;
     c->d.last_successful_time = t_end;
     return fmi2OK;

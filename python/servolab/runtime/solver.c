@@ -119,7 +119,7 @@ static int eval_at(SLSolver *s, SLModel *m, double t, const double *x, double *f
     m->time = t;
     set_states(m, x);
     s->n_evals++;
-    if (sl_rt_evaluate(m)) return -1;
+    if (sl_rt_evaluate_derivatives(m)) return -1;
     if (f) get_derivatives(m, f);
     return 0;
 }
@@ -577,7 +577,9 @@ static int integrate(SLSolver *s, SLModel *m, double t_end)
         copy_x(s->x0, s->x1);
         copy_x(s->k[0], s->f1);
         copy_z(s->z0, s->z1);
-        s->jac_valid = 0;
+#if !SL_JACOBIAN_CONSTANT
+        s->jac_valid = 0;   /* df/dx and df/dt change along the solution */
+#endif
         if (clipped && time_event && t1 == t_stop) {
             s->n_time_events++;
             sl_rt_log_event(m, "time event at t=%.17g", t);

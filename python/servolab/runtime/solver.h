@@ -51,6 +51,14 @@
 #define SL_METHOD_DOPRI5 0
 #define SL_METHOD_RODAS4 1
 #define SL_NUM_METHODS 2
+/* SL_JACOBIAN_CONSTANT (config.h): 1 if the model is affine in its states
+ * and time between events, so df/dx and df/dt only change at events and
+ * doStep boundaries and the Rosenbrock method keeps its Jacobian over
+ * accepted steps. */
+#ifndef SL_JACOBIAN_CONSTANT
+#define SL_JACOBIAN_CONSTANT 0
+#endif
+
 #ifndef SL_SOLVER_METHOD
 #define SL_SOLVER_METHOD SL_METHOD_DOPRI5
 #endif
@@ -127,6 +135,8 @@ void sl_lu_solve(int n, const double *LU, const int *piv, double *b);
 /* Provided by fmi2.c --------------------------------------------------- */
 /* model_evaluate + failure / NaN / Inf check (logs).  0 on success. */
 int sl_rt_evaluate(SLModel *m);
+int sl_rt_evaluate_derivatives(SLModel *m);
+int sl_rt_check_finite(SLModel *m);
 /* Event iteration at the current time: model_update_relations, re-evaluate,
  * until no relation changes (logs, errors on chattering).  Expects r to be
  * evaluated on entry; on success r is evaluated with the final relations.
