@@ -85,7 +85,7 @@ def causalize(equations, unknowns):
     for block in blt(incidence, var_to_eq):
         eqs = [equations[e] for e in block]
         syms = [unknowns[eq_to_var[e]] for e in block]
-        steps.append(_solve_block(eqs, syms))
+        steps.extend(_solve_block(eqs, syms))
     return steps
 
 
@@ -102,8 +102,75 @@ def _solve_block(eqs, syms):
             if coeff == 0:
                 raise StructureError(f"equation 0 = {residuals[0]} does not determine {syms[0]}",
                                      eqs[0].location)
-            return Assignment(syms[0], rhs[0] / coeff if coeff != 1 else rhs[0], eqs[0].location)
+            return [Assignment(syms[0], rhs[0] / coeff if coeff != 1 else rhs[0], eqs[0].location)]
         if sympy.Matrix(jac).is_zero_matrix:
             raise StructureError("singular linear system: " + _describe(eqs, syms), eqs[0].location)
-        return LinearSystem(syms, jac, rhs, [e.location for e in eqs])
-    return NonlinearSystem(syms, residuals, jac, [e.location for e in eqs])
+        return _tear(eqs, syms, jac)
+    return [NonlinearSystem(syms, residuals, jac, [e.location for e in eqs])]
+
+
+def _safe_pivot(coeff):
+    """A coefficient an unknown may be solved with whatever the parameters and modes:
+    a nonzero number, or an if-expression all of whose values are nonzero numbers."""
+    if coeff.is_number:
+        return coeff != 0
+    if isinstance(coeff, sympy.Piecewise):
+        return all(value.is_number and value != 0 for value, _ in coeff.args)
+    return False
+
+
+def _tear(eqs, syms, jac):
+    """Tear a linear block: solve what can be solved one equation at a time with a safe
+    pivot, leaving a smaller linear system in the tearing variables.
+
+    Returns the steps: a LinearSystem for the tearing variables, then the
+    assignments of the others (or the whole block as one LinearSystem when
+    tearing gains nothing)."""
+    n = len(syms)
+    coeff = {(i, j): jac[i][j] for i in range(n) for j in range(n) if jac[i][j] != 0}
+    def propagate(unsolved, remaining, solved):
+        """Solve equations with one unsolved unknown and a safe pivot, as long as possible."""
+        progress = True
+        while progress:
+            progress = False
+            for i in remaining:
+                free = [j for j in unsolved if (i, j) in coeff]
+                if len(free) == 1 and _safe_pivot(coeff[(i, free[0])]):
+                    solved.append((i, free[0]))
+                    remaining.remove(i)
+                    unsolved.remove(free[0])
+                    progress = True
+                    break
+
+    unsolved, remaining, tearing, solved = list(range(n)), list(range(n)), [], []
+    propagate(unsolved, remaining, solved)
+    while unsolved:
+        # tear the unknown that lets most of the others be solved (one step of look-ahead),
+        # then the one occurring in most remaining equations, then the first
+        def gain(j):
+            u, r, sv = [k for k in unsolved if k != j], list(remaining), []
+            propagate(u, r, sv)
+            return (len(sv), sum((i, j) in coeff for i in remaining), -j)
+
+        j = max(unsolved, key=gain)
+        tearing.append(j)
+        unsolved.remove(j)
+        propagate(unsolved, remaining, solved)
+    if len(tearing) >= n - 1 or len(remaining) != len(tearing):
+        return [LinearSystem(syms, jac, [-e.residual.xreplace({s: 0 for s in syms}) for e in eqs],
+                             [e.location for e in eqs])]
+    assignments = []
+    value_of = {}
+    for i, j in solved:
+        expr = sympy.expand(syms[j] - eqs[i].residual / coeff[(i, j)])
+        assignments.append(Assignment(syms[j], expr, eqs[i].location))
+        value_of[syms[j]] = expr.xreplace(value_of)
+    torn = [syms[j] for j in tearing]
+    residuals = [sympy.expand(eqs[i].residual.xreplace(value_of)) for i in remaining]
+    matrix = [[sympy.diff(r, t) for t in torn] for r in residuals]
+    rhs = [-r.xreplace({t: 0 for t in torn}) for r in residuals]
+    if len(torn) == 1:
+        system = Assignment(torn[0], rhs[0] / matrix[0][0], eqs[remaining[0]].location)
+    else:
+        system = LinearSystem(torn, matrix, rhs, [eqs[i].location for i in remaining])
+    return [system] + assignments

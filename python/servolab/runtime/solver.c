@@ -483,6 +483,18 @@ static int integrate(SLSolver *s, SLModel *m, double t_end)
     }
     meth = &sl_methods[s->method];
 
+    if (s->has_pending) {
+        /* redo the time event at this instant with the inputs set since */
+        s->has_pending = 0;
+        if (s->pending.time == t) {
+            int vr;
+            void *instance = m->instance;
+            for (vr = 0; vr < NR; vr++)
+                if (sl_var_causality[vr] == SL_INPUT) s->pending.r[vr] = m->r[vr];
+            *m = s->pending;
+            m->instance = instance;
+        }
+    }
     /* Fresh start (inputs may have changed): evaluate, bring relations up to
      * date (an input change may switch a relation), no FSAL reuse. */
     s->t_ok = t;
@@ -505,6 +517,8 @@ static int integrate(SLSolver *s, SLModel *m, double t_end)
         int clipped = 0, time_event = 0, rc;
 
         if (t_next > t && t_next <= t_end) { t_stop = t_next; time_event = 1; }
+        /* an event a rounding error before the end of the step is at its end */
+        if (time_event && t_end - t_next <= 1e-13 * fmax(1.0, fabs(t_end))) t_stop = t_end;
 
         if (s->h <= 0.0) {
             if (initial_step(s, m, t, t_stop - t, &s->h)) return -1;
@@ -581,6 +595,10 @@ static int integrate(SLSolver *s, SLModel *m, double t_end)
         s->jac_valid = 0;   /* df/dx and df/dt change along the solution */
 #endif
         if (clipped && time_event && t1 == t_stop) {
+            if (t1 == t_end) {
+                s->pending = *m;
+                s->has_pending = 1;
+            }
             s->n_time_events++;
             sl_rt_log_event(m, "time event at t=%.17g", t);
             if (count_event(s, m, t)) return -1;

@@ -113,6 +113,13 @@ typedef struct SLSolver {
     double jac[SL_DIM(NX) * SL_DIM(NX)], lu[SL_DIM(NX) * SL_DIM(NX)];
     double ft[SL_DIM(NX)];
     int piv[SL_DIM(NX)];
+    /* A time event exactly at the end of a doStep is handled there (the outputs
+     * at t_end are the values after it), but the master sets the inputs valid
+     * at t_end only afterwards: the model as it was just before that event is
+     * kept, and the next doStep redoes the event with the new inputs (a PWM
+     * period starting at t_end samples the duty commanded at t_end). */
+    int has_pending;
+    SLModel pending;
 } SLSolver;
 
 /* Reset statistics and step-size memory; method = SL_SOLVER_METHOD. */
