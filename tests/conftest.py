@@ -13,17 +13,18 @@ in the tests, or the traces rumoca 0.10.2's own simulator wrote (see
 """
 
 import csv
+import os
 import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
 
-try:
-    import servolab  # noqa: F401  (installed editable in CI)
-except ImportError:  # running from a plain checkout
-    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "python"))
-    import servolab  # noqa: F401
+# Test this checkout's servolab, also in subprocesses, whatever else is installed.
+_PYTHON_DIR = str(Path(__file__).resolve().parents[1] / "python")
+sys.path.insert(0, _PYTHON_DIR)
+os.environ["PYTHONPATH"] = os.pathsep.join(p for p in (_PYTHON_DIR, os.environ.get("PYTHONPATH")) if p)
+import servolab  # noqa: E402,F401
 
 from servolab.tube import tube_check
 

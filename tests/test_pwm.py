@@ -261,6 +261,17 @@ def test_coast_discontinuous_conduction_no_chattering(fmu):
     assert elapsed < 0.5, f"coasting 50 ms took {elapsed:.3g} s (chattering?)"
 
 
+def test_outputs_follow_an_input_change_before_the_next_step(fmu):
+    """Reading outputs right after switching to coast: the diodes already carry the current
+    (no 1e6 V artefact from an open switch with a stale diode state)."""
+    with Drive(fmu(GATE), dict(Il=1e9, gates=1, Vknee=0.7)) as d:
+        d.step_to(5e-4)
+        d.set("gates", 3)
+        i, v_A = d.get(["i", "v_A"])
+        assert i > 1.0
+        assert v_A == pytest.approx(VDC + 0.7 + RON * i, abs=1e-6)
+
+
 def test_coast_spinning_motor_current_dies_out(fmu):
     """Coasting a spinning motor: back EMF < Vdc + 2·Vknee, the current dies out and only the
     off-state leakage (~Goff·E) remains; 0.2 s of coasting in a few doSteps is fast."""
@@ -316,7 +327,7 @@ def test_duty_outside_range_is_clamped_and_logged(fmu, model, m):
 
 BAD = [("f_pwm", 0.0, "f_pwm"), ("f_pwm", -1e3, "f_pwm"), ("t_dead", 25e-6, "t_dead"),
        ("t_dead", 40e-6, "t_dead"), ("t_dead", -1e-6, "t_dead"), ("L", -1e-3, "inductance L"),
-       ("L", 0.0, "inductance L"), ("R", -1.0, "resistance R")]
+       ("L", 0.0, "inductance L"), ("R", -1.0, "resistance R"), ("Vdc", -12.0, "Vdc")]
 
 
 def init_failure(path, params):

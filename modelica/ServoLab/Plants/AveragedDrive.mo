@@ -25,6 +25,7 @@ model AveragedDrive "Joint drive with a duty-averaged H-bridge: the interface of
 protected
   Real m_clamped = min(1, max(-1, m)) "Duty clamped to [-1, 1]";
 equation
+  assert(Vdc > 0, "AveragedDrive: the supply voltage Vdc must be positive");
   assert(f_pwm > 0, "AveragedDrive: f_pwm must be positive");
   assert(t_dead >= 0 and t_dead < 0.5/f_pwm, "AveragedDrive: t_dead must be in [0, half a PWM period)");
   assert(m >= -1 and m <= 1, "AveragedDrive: duty m outside [-1, 1] is clamped", AssertionLevel.warning);

@@ -20,6 +20,7 @@ model GateDrive "Joint drive with direct control of the four H-bridge gates (for
   ServoLab.Electrical.HBridge bridge(final Ron=Ron, final Goff=Goff, final Vknee=Vknee,
     final freewheeling=freewheeling) "H-bridge";
 equation
+  assert(Vdc > 0, "GateDrive: the supply voltage Vdc must be positive");
   bridge.gA = gates == 1;
   bridge.gB = gates == 2;
   bridge.gC = gates == 2 or gates == 4;

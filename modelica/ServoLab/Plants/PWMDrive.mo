@@ -23,6 +23,7 @@ model PWMDrive "Joint drive powered through a switch-level PWM H-bridge with fre
     final t_dead=t_dead) "PWM modulator";
   ServoLab.Electrical.HBridge bridge(final Ron=Ron, final Goff=Goff, final Vknee=Vknee) "H-bridge";
 equation
+  assert(Vdc > 0, "PWMDrive: the supply voltage Vdc must be positive");
   pwm.m = m;
   connect(pwm.gA, bridge.gA);
   connect(pwm.gB, bridge.gB);

@@ -246,6 +246,11 @@ static int ensure_evaluated(SLInstance *c)
         if (c->d.params_dirty && compute_parameters(c)) return -1;
         if (sl_rt_evaluate(m)) return -1;
         if (sl_rt_event_iteration(m) < 0) return -1;
+    } else if (c->type == fmi2CoSimulation) {
+        /* inputs set between steps: outputs consistent with them, relations
+         * (diode states, ...) included, as the next doStep would start */
+        if (sl_rt_evaluate(m)) return -1;
+        if (sl_rt_event_iteration(m) < 0) return -1;
     } else {
         if (sl_rt_evaluate(m)) return -1;
     }
