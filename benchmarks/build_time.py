@@ -4,6 +4,7 @@ Run: python benchmarks/build_time.py [repeats]
 Prints the wall time of each stage of `servolab.build_fmu` and the total, best of `repeats`.
 """
 
+import subprocess
 import sys
 import tempfile
 import time
@@ -35,6 +36,15 @@ def measure():
             "C generation": t3 - t2, "total build_fmu (incl. gcc, zip)": total}
 
 
+def cold_build():
+    """Wall time of a build in a fresh interpreter (imports and caches cold), as `servolab build` sees it."""
+    code = ("import sys, tempfile, time; t = time.perf_counter(); import servolab; "
+            "servolab.build_fmu(sys.argv[1], sys.argv[2], tempfile.mkdtemp()); print(time.perf_counter() - t)")
+    out = subprocess.run([sys.executable, "-c", code, str(LIBRARY), MODEL], check=True,
+                         capture_output=True, text=True)
+    return float(out.stdout.strip().splitlines()[-1])
+
+
 def main(repeats=3):
     import sympy  # noqa: F401  -- import cost is not part of a build
 
@@ -44,7 +54,9 @@ def main(repeats=3):
         best = result if best is None else {k: min(best[k], v) for k, v in result.items()}
     for name, seconds in best.items():
         print(f"{name:36s} {seconds:7.3f} s")
-    total = best["total build_fmu (incl. gcc, zip)"]
+    cold = min(cold_build() for _ in range(repeats))
+    print(f"{'cold build in a fresh process':36s} {cold:7.3f} s")
+    total = max(best["total build_fmu (incl. gcc, zip)"], cold)
     print(f"target {TARGET_SECONDS:.1f} s: total/target = {total / TARGET_SECONDS:.2f} "
           f"({'OK' if total <= TARGET_SECONDS else 'TOO SLOW'})")
     return 0 if total <= TARGET_SECONDS else 1
