@@ -20,6 +20,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import common  # noqa: E402
 from common import analysis  # noqa: E402
+from servolab.plotting import save_figure  # noqa: E402
 
 HEADER = ["sample_period_s", "delay_s", "frequency_hz", "below_nyquist_over_3",
           "cl_mag_db_cosim", "cl_mag_db_pred", "cl_phase_deg_cosim", "cl_phase_deg_pred",
@@ -105,11 +106,7 @@ def run(out_dir, show=False, fmu=None, sample_periods=(1e-3, 2.5e-3), delay_frac
         ax.grid(True, which="both", alpha=0.3)
     axes[0, 0].legend(fontsize=7)
     fig.suptitle("PD position loop on VoltageDrive: co-simulated Bode points vs prediction")
-    fig.tight_layout()
-    fig.savefig(out_dir / "bode.png", dpi=120)
-    if show:
-        plt.show()
-    plt.close(fig)
+    save_figure(fig, out_dir / "bode.png", show)
     common.write_csv(out_dir / "bode.csv", HEADER, rows)
     summary = [[Ts * 1e3, v["max_db"], v["max_deg"], v["max_db_all"], v["max_deg_all"],
                 v["phase_margin"]] for Ts, v in per.items()]

@@ -25,6 +25,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import pwm_common as pc  # noqa: E402
+from servolab.plotting import save_figure  # noqa: E402
 
 R, KT, IM, RATIO, IL, B, RON = 1.9, 13.4e-3, 5.8e-7, 66.0, 2e-3, 1e-2, 1e-3
 NAMES = ["i", "w_m", "w_l", "v_arm", "i_dc"]
@@ -121,11 +122,7 @@ def run(out_dir, show=False, fmu=None, quick=False):
     ax_e.legend(fontsize=8)
     for ax in axes.flat:
         ax.grid(True, which="both", alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(out_dir / "bridge_modes.png", dpi=120)
-    if show:
-        plt.show()
-    plt.close(fig)
+    save_figure(fig, out_dir / "bridge_modes.png", show)
     coast_i = float(runs[3][1][-1, 0])
     pc.print_table(["mode", "1/e decay measured [s]", "analytic [s]", "rel. diff"],
                    [[MODES[g], m, a, m / a - 1] for g, (m, a) in decay.items()])

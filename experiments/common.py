@@ -20,6 +20,7 @@ except ImportError:  # plain checkout
 
 from servolab import analysis  # noqa: E402
 from servolab.control import PID  # noqa: E402
+from servolab.plotting import pyplot  # noqa: E402,F401  (re-exported for the experiments)
 
 KP, KD, KI, TF = 350.0, 1.6, 3500.0, 2e-4
 MEASURED, COMMAND = "phi_l", "u"
@@ -46,14 +47,6 @@ def controller(sample_period, setpoint=0.0, kind="PD", **kw):
     ki = KI if kind == "PID" else 0.0
     return PID(KP, ki, KD, sample_period, setpoint=setpoint, measurement=MEASURED,
                command=COMMAND, derivative_filter=TF, **kw)
-
-
-def pyplot(show):
-    import matplotlib
-    if not show:
-        matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    return plt
 
 
 def write_csv(path, header, rows):

@@ -29,6 +29,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import pwm_common as pc  # noqa: E402
+from servolab.plotting import save_figure  # noqa: E402
 
 VDC, VKNEE, R, L = 12.0, 0.7, 1.9, 65e-6
 T_OFF = 5e-4                      # forward for ~15 L/R
@@ -133,11 +134,7 @@ def run(out_dir, show=False, fmu=None, quick=False):
     ax_pk.legend(fontsize=8)
     for ax in axes.flat:
         ax.grid(True, which="both", alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(out_dir / "freewheeling.png", dpi=120)
-    if show:
-        plt.show()
-    plt.close(fig)
+    save_figure(fig, out_dir / "freewheeling.png", show)
     pc.print_table(PEAK_HEADER, peaks)
     print(f"clamp error while the diodes conduct: {clamp_error:.3g} V; current at the end of "
           f"the coast: {i_end:.3g} A")

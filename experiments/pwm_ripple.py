@@ -26,6 +26,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import pwm_common as pc  # noqa: E402
+from servolab.plotting import save_figure  # noqa: E402
 
 VDC, R, RON, L0, M = 12.0, 1.9, 1e-3, 65e-6, 0.5
 CONFIGS = ((1, 1, "bipolar, sawtooth"), (1, 2, "bipolar, triangle"),
@@ -132,8 +133,7 @@ def run(out_dir, show=False, fmu=None, quick=False):
                      f"unipolar m = {M}, Δi = {rip:.3g} A", fontsize=9)
         ax.set_ylim(min(0.0, 1.1 * i.min()) - 0.05 * i.max(), 1.35 * i.max())
         ax.grid(True, alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(out_dir / "pwm_ripple.png", dpi=120)
+    save_figure(fig, out_dir / "pwm_ripple.png", show)
 
     n = max(len(tr[4]) for tr in traces)
     header, cols = [], []
@@ -144,9 +144,6 @@ def run(out_dir, show=False, fmu=None, quick=False):
             cols.append(np.concatenate([arr, np.full(n - len(arr), np.nan)]))
     pc.write_csv(out_dir / "pwm_ripple_traces.csv", header,
                  [[float(c[k]) for c in cols] for k in range(n)])
-    if show:
-        plt.show()
-    plt.close(fig)
     pc.print_table(["sweep", "mode", "carrier", "f", "L", "meas", "linear", "exact", "err"],
                    [[r[0], r[1], r[2], r[4], r[5], r[6], r[7], r[8], r[9]] for r in rows])
     print(f"worst relative error vs the exact RL form: {worst:.3g}")

@@ -23,6 +23,7 @@ import common  # noqa: E402
 from common import analysis  # noqa: E402
 
 from servolab import cosim  # noqa: E402
+from servolab.plotting import save_figure  # noqa: E402
 
 SAMPLE_PERIODS = np.array([0.25, 0.5, 1.0, 1.5, 2.0, 2.5, 3.0, 3.5, 4.0]) * 1e-3
 DELAY_FRACTIONS = (0.0, 0.5, 1.0)
@@ -180,11 +181,7 @@ def run(out_dir, show=False, fmu=None, sample_periods=SAMPLE_PERIODS,
     fig.suptitle(f"PD position loop on VoltageDrive (kp = {common.KP:g} V/rad, "
                  f"kd = {common.KD:g} V s/rad, Tf = {common.TF * 1e3:g} ms)\n"
                  f"overshoot, settling time and phase margin vs sampling and computation delay")
-    fig.tight_layout(rect=(0, 0, 0.72, 1))
-    fig.savefig(out_dir / "sampling_delay.png", dpi=120)
-    if show:
-        plt.show()
-    plt.close(fig)
+    save_figure(fig, out_dir / "sampling_delay.png", show, rect=(0, 0, 0.72, 1))
     common.write_csv(out_dir / "sampling_delay.csv", HEADER, rows)
     short = ["Ts_ms", "delay/Ts", "stable(p/c)", "OS%_pred", "OS%_cosim", "ts_ms_pred",
              "ts_ms_cosim", "PM_pred", "PM_cosim", "diff%"]

@@ -21,6 +21,7 @@ import common  # noqa: E402
 from common import analysis  # noqa: E402
 
 from servolab import cosim  # noqa: E402
+from servolab.plotting import save_figure  # noqa: E402
 
 METRIC_HEADER = ["controller", "source", "rise_time_s", "overshoot_pct", "settling_time_s",
                  "steady_state_error_rad", "max_sample_diff_pct_of_step"]
@@ -81,11 +82,7 @@ def run(out_dir, show=False, fmu=None, sample_period=1e-3, delay=0.0, step=0.02,
     axu.set_ylabel("armature voltage u [V]")
     axu.set_xlabel("time [ms]")
     axu.grid(True, alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(out_dir / "step_response.png", dpi=120)
-    if show:
-        plt.show()
-    plt.close(fig)
+    save_figure(fig, out_dir / "step_response.png", show)
 
     names = ["time"] + [k for k in columns if k != "time"]
     common.write_csv(out_dir / "step_response.csv", names,

@@ -33,6 +33,7 @@ import pwm_common as pc  # noqa: E402
 
 from servolab import cosim  # noqa: E402
 from servolab.control import PI  # noqa: E402
+from servolab.plotting import save_figure  # noqa: E402
 
 TS, KP, KI = 1e-3, 0.3, 27.0          # PI on w_l [1/(rad/s)], [1/rad]; ~60 Hz bandwidth
 F_PWM = 20e3
@@ -160,11 +161,7 @@ def run(out_dir, show=False, fmu=None, avg_fmu=None, quick=False):
     for ax in axes:
         ax.grid(True, alpha=0.3)
     axes[1].set_xlabel("time [ms]")
-    fig.tight_layout()
-    fig.savefig(out_dir / "switched_vs_averaged.png", dpi=120)
-    if show:
-        plt.show()
-    plt.close(fig)
+    save_figure(fig, out_dir / "switched_vs_averaged.png", show)
     pc.print_table(["carrier", "w_l max diff %", "m max diff", "i sample max diff %",
                     "i 1 ms mean max diff %"],
                    [[k, v["w_l_max_diff_pct"], v["m_max_diff"], v["i_sample_max_diff_pct"],

@@ -665,7 +665,7 @@ def predict_loop(plant, controller, sample_period, delay=0.0, output=None, input
     Kr, Ky = K[0, 0], K[0, 1]
     Ap, Bp, Cp, _ = _mats(P)
     Ac, Bc, Cc, Dc = _mats(K)
-    npl, nc = Ap.shape[0], Ac.shape[0]
+    nc = Ac.shape[0]
     Bcr, Bcy = Bc[:, :1], Bc[:, 1:]
     Dr, Dy = Dc[:, :1], Dc[:, 1:]
     # u = Cc xc + Dr r + Dy y, y = Cp xp (P has no feedthrough)

@@ -12,8 +12,8 @@ from typing import Optional
 import sympy
 
 from .alias import eliminate_aliases
-from .causalize import Assignment, LinearSystem, NonlinearSystem, causalize
-from .errors import ModelError, StructureError
+from .causalize import Assignment, LinearSystem, causalize
+from .errors import ModelError
 from .flatmodel import TIME
 from .index_reduction import reduce_index
 
@@ -270,7 +270,7 @@ def compile_flat_model(flat, identifier):
         when_assignments=list(flat.when_assignments), pre_of=dict(flat.pre_of),
         assertions=list(flat.assertions),
         source_files=list(flat.source_files))
-    _dependencies(model, relation_syms)
+    _dependencies(model)
     return model
 
 
@@ -299,9 +299,8 @@ def _step_symbols(step):
     return out
 
 
-def _dependencies(model, relation_syms):
+def _dependencies(model):
     """Fill ModelStructure dependencies by propagating through the steps."""
-    by_symbol = model.by_symbol()
     rel_inputs = {r.symbol: (r.lhs.free_symbols | r.rhs.free_symbols) for r in model.relations}
 
     def propagate(base):

@@ -447,6 +447,14 @@ def cosimulate(fmu, controller, stop_time=0.5, start_values=None, sensors=(), de
         except Exception as exc:
             raise _fmu_error(exc, 0.0, logger, " (reading start values)") from exc
         cmd = in_np.copy()        # latest commanded values (applied or pending)
+
+        def apply_command(t):
+            """The commanded values become the FMU's inputs at t."""
+            in_np[:] = cmd
+            try:
+                set_real(comp, in_vr, n_in, in_buf)
+            except Exception as exc:
+                raise _fmu_error(exc, t, logger, " (setting inputs)") from exc
         trace[0, 1:] = tr_np
 
         times_l = times.tolist()
@@ -473,11 +481,7 @@ def cosimulate(fmu, controller, stop_time=0.5, start_values=None, sensors=(), de
             else:
                 t = times_l[0]
             if apply_l[p] and pending and not sample_l[p]:
-                in_np[:] = cmd
-                try:
-                    set_real(comp, in_vr, n_in, in_buf)
-                except Exception as exc:
-                    raise _fmu_error(exc, t, logger, " (setting inputs)") from exc
+                apply_command(t)
                 pending = False
             if not sample_l[p]:
                 continue
@@ -500,11 +504,7 @@ def cosimulate(fmu, controller, stop_time=0.5, start_values=None, sensors=(), de
                         j += 1
                 last_sample_row = p
             if pending:     # delay == Ts: the previous command takes effect now
-                in_np[:] = cmd
-                try:
-                    set_real(comp, in_vr, n_in, in_buf)
-                except Exception as exc:
-                    raise _fmu_error(exc, t, logger, " (setting inputs)") from exc
+                apply_command(t)
                 pending = False
             try:
                 command = call(t, y)
@@ -537,11 +537,7 @@ def cosimulate(fmu, controller, stop_time=0.5, start_values=None, sensors=(), de
                                               f"{name!r} at t = {t:.9g} s", time=t, name=name)
                     cmd[i] = value
                 if immediate:
-                    in_np[:] = cmd
-                    try:
-                        set_real(comp, in_vr, n_in, in_buf)
-                    except Exception as exc:
-                        raise _fmu_error(exc, t, logger, " (setting inputs)") from exc
+                    apply_command(t)
                 else:
                     pending = True
             row[col_cmd:] = cmd

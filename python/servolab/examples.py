@@ -4,6 +4,8 @@ from pathlib import Path
 
 import numpy as np
 
+from .plotting import pyplot, save_figure
+
 __all__ = ["voltage_drive_step"]
 
 
@@ -29,11 +31,8 @@ def voltage_drive_step(fmu, out_dir, u=12.0, stop_time=0.1, step=1e-4, show=Fals
         Structured result array (time, i, w_m, w_l, phi_l, tau_m).
     """
     import fmpy
-    import matplotlib
 
-    if not show:
-        matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot(show)
 
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -52,9 +51,5 @@ def voltage_drive_step(fmu, out_dir, u=12.0, stop_time=0.1, step=1e-4, show=Fals
     ax_w.set_xlabel("time [ms]")
     for ax in (ax_i, ax_w):
         ax.grid(True, alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(out_dir / "voltage_drive_step.png", dpi=120)
-    if show:
-        plt.show()
-    plt.close(fig)
+    save_figure(fig, out_dir / "voltage_drive_step.png", show)
     return np.asarray(result)

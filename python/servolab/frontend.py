@@ -7,7 +7,6 @@ scalar sympy equations.  Array expressions are evaluated with Modelica's
 array semantics and scalarized.
 """
 
-import os
 import re
 from pathlib import Path
 
