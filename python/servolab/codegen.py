@@ -18,7 +18,7 @@ __all__ = ["generate_config_h", "generate_model_c", "c_string", "SOLVER_METHODS"
 
 #: Solvers of the runtime's co-simulation, chosen per model by the annotation
 #: ``__servolab(solver="rosenbrock")`` (runtime/solver.h, SL_SOLVER_METHOD).
-SOLVER_METHODS = {"dopri5": 0, "rosenbrock": 1}
+SOLVER_METHODS = {"dopri5": 0, "rosenbrock": 1, "exponential": 2}
 _MAX_WHEN_ROUNDS = 50
 
 _TYPE_CODE = {"Real": "SL_REAL", "Integer": "SL_INTEGER", "Boolean": "SL_BOOLEAN"}
@@ -101,8 +101,12 @@ def generate_config_h(model, guid):
     if method is None:
         raise UnsupportedError(f"unknown solver '{model.experiment['solver']}' in the __servolab annotation; "
                                f"choose one of {', '.join(SOLVER_METHODS)}")
+    affine = affine_between_events(model)
+    if method == SOLVER_METHODS["exponential"] and not affine:
+        raise UnsupportedError(f"solver 'exponential' needs a model affine in its states between events; "
+                               f"{model.name} is not (use 'rosenbrock')")
     lines.append(f"#define SL_SOLVER_METHOD {method}")
-    lines.append(f"#define SL_JACOBIAN_CONSTANT {int(affine_between_events(model))}")
+    lines.append(f"#define SL_JACOBIAN_CONSTANT {int(affine)}")
     lines += ["#endif", ""]
     return "\n".join(lines)
 

@@ -32,7 +32,7 @@ equation
   connect(bridge.arm_n, motor.n);
   annotation (
     experiment(StartTime=0, StopTime=0.05, Tolerance=1e-6),
-    __servolab(solver="rosenbrock"),
+    __servolab(solver="exponential"),
     Documentation(info="<html>
 <p>The four operating modes of the H-bridge (lecture notes Fig. 2.3.7): forward (A, D on),
 reverse (B, C on), coast (all off: the current decays through the diodes, then the motor

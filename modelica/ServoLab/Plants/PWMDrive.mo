@@ -36,7 +36,7 @@ equation
   connect(bridge.arm_n, motor.n);
   annotation (
     experiment(StartTime=0, StopTime=0.02, Tolerance=1e-6),
-    __servolab(solver="rosenbrock"),
+    __servolab(solver="exponential"),
     Documentation(info="<html>
 <p>The plant of <code>VoltageDrive</code> (same motor, gear, load and public names) driven
 through a switch-level H-bridge (lecture notes &sect;2.3, Fig. 2.3.7) from a DC supply

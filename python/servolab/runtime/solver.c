@@ -294,10 +294,9 @@ static void dopri_prepare_dense(SLSolver *s, double h)
 /* Jacobian J = df/dx (jac, row-major: jac[i*NX + j] = df_i/dx_j) and ft = df/dt
  * at (t, x0) by forward differences from f0 = k[0].  Uses xt and f1 as
  * scratch. */
-static int rodas_jacobian(SLSolver *s, SLModel *m, double t)
+static int rodas_jacobian(SLSolver *s, SLModel *m, double t, double sq)
 {
     int i, j;
-    const double sq = sqrt(DBL_EPSILON);
     double dt, tt;
     for (j = 0; j < NX; j++) {
         double del;
@@ -326,7 +325,7 @@ static int rodas_step(SLSolver *s, SLModel *m, double t, double h, double t1, do
     double *x0 = s->x0, *xt = s->xt, *fs = s->f1;
     double fac = 1.0 / (h * RO_GAMMA);
 
-    if (!s->jac_valid && rodas_jacobian(s, m, t)) return -1;
+    if (!s->jac_valid && rodas_jacobian(s, m, t, sqrt(DBL_EPSILON))) return -1;
     /* W = I/(h gamma) - J */
     for (i = 0; i < NX * NX; i++) s->lu[i] = -s->jac[i];
     for (i = 0; i < NX; i++) s->lu[i * NX + i] += fac;
@@ -387,9 +386,116 @@ static void rodas_dense(const SLSolver *s, double theta, double *x)
     (void)x; (void)th1;
 }
 
+/* ---- exact exponential integration of affine segments ----------------------
+ *
+ * For a model affine in its states and time between events (SL_JACOBIAN_CONSTANT),
+ * f(t0 + tau, x0 + y) = f0 + J y + ft tau exactly, so with z = (y, 1, tau)
+ *   z' = A z,  A = [J f0 ft; 0 0 0; 0 1 0],  z(0) = (0, 1, 0)
+ * and y(h) is column NX of expm(A h).  J and ft are finite differences, exact
+ * for an affine f up to rounding (large perturbations keep cancellation small).
+ * No truncation error: every step is accepted; dense output is exact too. */
+#define SL_NA (SL_DIM(NX) + 2)
+
+/* E = expm(M) (n*n row-major) by scaling and squaring with the (6,6) Pade
+ * approximant.  Returns nonzero if the Pade denominator is singular. */
+static int expm(int n, const double *M, double *E)
+{
+    static const double c[7] = {1.0, 0.5, 5.0 / 44.0, 1.0 / 66.0, 1.0 / 792.0, 1.0 / 15840.0,
+                                1.0 / 665280.0};
+    double X[SL_NA * SL_NA], P[SL_NA * SL_NA], T[SL_NA * SL_NA], N[SL_NA * SL_NA],
+        D[SL_NA * SL_NA], col[SL_NA];
+    int piv[SL_NA], i, j, k, q, squarings = 0;
+    double norm = 0.0, scale = 1.0;
+    for (i = 0; i < n; i++) {
+        double row = 0.0;
+        for (j = 0; j < n; j++) row += fabs(M[i * n + j]);
+        if (row > norm) norm = row;
+    }
+    if (!(norm <= DBL_MAX)) return 1;
+    while (norm * scale > 0.5) { scale *= 0.5; squarings++; }
+    for (i = 0; i < n * n; i++) {
+        X[i] = M[i] * scale;
+        P[i] = X[i];
+        N[i] = c[1] * X[i];
+        D[i] = -c[1] * X[i];
+    }
+    for (i = 0; i < n; i++) { N[i * n + i] += 1.0; D[i * n + i] += 1.0; }
+    for (q = 2; q <= 6; q++) {
+        for (i = 0; i < n; i++)                       /* P = P X */
+            for (j = 0; j < n; j++) {
+                double acc = 0.0;
+                for (k = 0; k < n; k++) acc += P[i * n + k] * X[k * n + j];
+                T[i * n + j] = acc;
+            }
+        for (i = 0; i < n * n; i++) {
+            P[i] = T[i];
+            N[i] += c[q] * P[i];
+            D[i] += (q % 2 ? -c[q] : c[q]) * P[i];
+        }
+    }
+    if (sl_lu_factor(n, D, piv)) return 1;             /* E = D^-1 N */
+    for (j = 0; j < n; j++) {
+        for (i = 0; i < n; i++) col[i] = N[i * n + j];
+        sl_lu_solve(n, D, piv, col);
+        for (i = 0; i < n; i++) E[i * n + j] = col[i];
+    }
+    for (q = 0; q < squarings; q++) {                  /* E = E^(2^s) */
+        for (i = 0; i < n; i++)
+            for (j = 0; j < n; j++) {
+                double acc = 0.0;
+                for (k = 0; k < n; k++) acc += E[i * n + k] * E[k * n + j];
+                T[i * n + j] = acc;
+            }
+        for (i = 0; i < n * n; i++) E[i] = T[i];
+    }
+    return 0;
+}
+
+/* x = x0 + y(tau) along the affine segment that starts at x0 (k[0] = f0). */
+static int affine_solution(const SLSolver *s, double tau, double *x)
+{
+    double A[SL_NA * SL_NA], E[SL_NA * SL_NA];
+    int i, j, n, autonomous = 1;
+    for (i = 0; i < NX; i++)
+        if (s->ft[i] != 0.0) autonomous = 0;
+    n = autonomous ? NX + 1 : NX + 2;   /* no tau row when f does not depend on t */
+    for (i = 0; i < n * n; i++) A[i] = 0.0;
+    for (i = 0; i < NX; i++) {
+        for (j = 0; j < NX; j++) A[i * n + j] = s->jac[i * NX + j] * tau;
+        A[i * n + NX] = s->k[0][i] * tau;
+        if (!autonomous) A[i * n + NX + 1] = s->ft[i] * tau;
+    }
+    if (!autonomous) A[(NX + 1) * n + NX] = tau;
+    if (expm(n, A, E)) return 1;
+    for (i = 0; i < NX; i++) x[i] = s->x0[i] + E[i * n + NX];
+    return 0;
+}
+
+static int exponential_step(SLSolver *s, SLModel *m, double t, double h, double t1, double *err)
+{
+    /* perturbations large enough that rounding, not curvature, limits the differences */
+    if (!s->jac_valid && rodas_jacobian(s, m, t, 1e-4)) return -1;
+    s->n_lu++;
+    if (affine_solution(s, h, s->x1)) return 1;
+    if (eval_at(s, m, t1, s->x1, s->f1)) return -1;
+    *err = 0.0;
+    return 0;
+}
+
+static void exponential_prepare_dense(SLSolver *s, double h)
+{
+    s->cont[0][0] = h;
+}
+
+static void exponential_dense(const SLSolver *s, double theta, double *x)
+{
+    if (affine_solution(s, theta * s->cont[0][0], x)) copy_x(x, s->x0);
+}
+
 static const SLMethod sl_methods[SL_NUM_METHODS] = {
     /* SL_METHOD_DOPRI5 */ { dopri_step, dopri_prepare_dense, dopri_dense, 0.2, 10.0 },
-    /* SL_METHOD_RODAS4 */ { rodas_step, rodas_prepare_dense, rodas_dense, 0.25, 6.0 }
+    /* SL_METHOD_RODAS4 */ { rodas_step, rodas_prepare_dense, rodas_dense, 0.25, 6.0 },
+    /* SL_METHOD_EXPONENTIAL */ { exponential_step, exponential_prepare_dense, exponential_dense, 0.25, 1e6 }
 };
 
 /* Locate the earliest indicator crossing in (t0, t1] on the dense output.

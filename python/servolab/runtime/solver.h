@@ -19,6 +19,15 @@
  *                     same point.  For stiff models (switched power
  *                     electronics with ideal switches Ron/Goff).  Costs
  *                     NX + 7 evaluations per step.
+ *   SL_METHOD_EXPONENTIAL (2)  exact integration of models that are affine
+ *                     in their states and time between events
+ *                     (SL_JACOBIAN_CONSTANT, checked by the code generator):
+ *                     J and df/dt once per segment between events (NX + 1
+ *                     evaluations), then the matrix exponential of the
+ *                     augmented system (Pade (6,6), scaling and squaring):
+ *                     no truncation error, one evaluation per step, exact
+ *                     dense output; L-stable by construction.  Switched
+ *                     linear circuits: PWM-driven H-bridges.
  * Selection: the compile-time macro SL_SOLVER_METHOD (e.g. in config.h;
  * default 0 = Dormand-Prince) gives the value that sl_solver_init stores in
  * SLSolver.method; changing s->method after sl_solver_init (before the
@@ -50,7 +59,8 @@
 
 #define SL_METHOD_DOPRI5 0
 #define SL_METHOD_RODAS4 1
-#define SL_NUM_METHODS 2
+#define SL_METHOD_EXPONENTIAL 2
+#define SL_NUM_METHODS 3
 /* SL_JACOBIAN_CONSTANT (config.h): 1 if the model is affine in its states
  * and time between events, so df/dx and df/dt only change at events and
  * doStep boundaries and the Rosenbrock method keeps its Jacobian over
@@ -63,7 +73,10 @@
 #define SL_SOLVER_METHOD SL_METHOD_DOPRI5
 #endif
 #if SL_SOLVER_METHOD < 0 || SL_SOLVER_METHOD >= SL_NUM_METHODS
-#error "unknown SL_SOLVER_METHOD (0 = Dormand-Prince, 1 = Rosenbrock RODAS4)"
+#error "unknown SL_SOLVER_METHOD (0 = Dormand-Prince, 1 = Rosenbrock RODAS4, 2 = exponential)"
+#endif
+#if SL_SOLVER_METHOD == SL_METHOD_EXPONENTIAL && !SL_JACOBIAN_CONSTANT
+#error "the exponential method needs a model affine in its states between events"
 #endif
 
 #ifndef SL_ATOL_SCALE

@@ -1,0 +1,53 @@
+"""The co-simulation solvers chosen by the __servolab(solver=...) annotation."""
+
+import math
+import zipfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+from fmpy import simulate_fmu
+
+import servolab
+
+MODELS = Path(__file__).parent / "models"
+
+
+def ramp_rc(t, k=10.0, tau=0.02, t_off=0.05):
+    """Closed form of RampRC."""
+    def on(t):
+        return k * (t - tau * (1 - np.exp(-t / tau)))
+    t = np.asarray(t, dtype=float)
+    return np.where(t < t_off, on(t), on(t_off) * np.exp(-(t - t_off) / tau))
+
+
+def test_exponential_solver_is_exact_for_affine_models(tmp_path):
+    fmu = servolab.build_fmu(MODELS / "RampRC.mo", "RampRC", tmp_path)
+    config = zipfile.ZipFile(fmu).read("sources/config.h").decode()
+    assert "#define SL_SOLVER_METHOD 2" in config and "#define SL_JACOBIAN_CONSTANT 1" in config
+    # loose tolerance and 0.03 s steps: the solution does not depend on them
+    result = simulate_fmu(str(fmu), fmi_type="CoSimulation", stop_time=0.09, output_interval=0.03,
+                          relative_tolerance=1e-2, output=["y"])
+    np.testing.assert_allclose(result["y"], ramp_rc(result["time"]), rtol=1e-9, atol=1e-12)
+    changed = simulate_fmu(str(fmu), fmi_type="CoSimulation", stop_time=0.09, output_interval=0.03,
+                           start_values={"tau": 0.01, "t_off": 0.04}, output=["y"])
+    np.testing.assert_allclose(changed["y"], ramp_rc(changed["time"], tau=0.01, t_off=0.04),
+                               rtol=1e-9, atol=1e-12)
+
+
+def test_exponential_solver_refuses_nonaffine_models(tmp_path):
+    with pytest.raises(servolab.UnsupportedError, match="affine"):
+        servolab.build_fmu(MODELS / "errors" / "ExponentialNonlinear.mo", "ExponentialNonlinear", tmp_path)
+
+
+@pytest.mark.parametrize("solver,method", [("dopri5", 0), ("rosenbrock", 1)])
+def test_annotation_selects_the_method(tmp_path, solver, method):
+    src = (MODELS / "RampRC.mo").read_text().replace('solver = "exponential"', f'solver = "{solver}"')
+    (tmp_path / "RampRC.mo").write_text(src)
+    fmu = servolab.build_fmu(tmp_path / "RampRC.mo", "RampRC", tmp_path / "out")
+    config = zipfile.ZipFile(fmu).read("sources/config.h").decode()
+    assert f"#define SL_SOLVER_METHOD {method}" in config
+    result = simulate_fmu(str(fmu), fmi_type="CoSimulation", stop_time=0.09, output_interval=0.03,
+                          relative_tolerance=1e-8, output=["y"])
+    np.testing.assert_allclose(result["y"], ramp_rc(result["time"]), rtol=1e-5, atol=1e-9)
+    assert math.isfinite(result["y"][-1])
