@@ -306,6 +306,8 @@ static int rodas_jacobian(SLSolver *s, SLModel *m, double t, double sq)
         del = s->xt[j] - s->x0[j];       /* exactly representable increment */
         if (eval_at(s, m, t, s->xt, s->f1)) return -1;
         for (i = 0; i < NX; i++) s->jac[i * NX + j] = (s->f1[i] - s->k[0][i]) / del;
+        model_event_indicators(m, s->zt);
+        for (i = 0; i < NZ; i++) s->zjac[i * NX + j] = (s->zt[i] - s->z0[i]) / del;
     }
     /* df/dt: same increment rule as the RODAS code, sqrt(eps * max(1e-5, |t|)) */
     dt = sqrt(DBL_EPSILON * fmax(1e-5, fabs(t)));
@@ -313,6 +315,8 @@ static int rodas_jacobian(SLSolver *s, SLModel *m, double t, double sq)
     dt = tt - t;
     if (eval_at(s, m, tt, s->x0, s->f1)) return -1;
     for (i = 0; i < NX; i++) s->ft[i] = (s->f1[i] - s->k[0][i]) / dt;
+    model_event_indicators(m, s->zt);
+    for (i = 0; i < NZ; i++) s->zdt[i] = (s->zt[i] - s->z0[i]) / dt;
     s->n_jacobians++;
     s->jac_valid = 1;
     return 0;
@@ -535,8 +539,18 @@ static int locate_event(SLSolver *s, SLModel *m, const SLMethod *meth, double t0
         if (tc > b - 0.45 * tol) tc = b - 0.45 * tol;
         if (!(tc > a && tc < b)) tc = a + 0.5 * w; /* NaN or degenerate */
         meth->dense(s, (tc - t0) / h, s->xt);
-        if (eval_at(s, m, tc, s->xt, NULL)) return -1;
-        model_event_indicators(m, s->zt);
+        if (s->method == SL_METHOD_EXPONENTIAL && s->jac_valid) {
+            /* exact for a model affine between events: no evaluation needed */
+            int i, j;
+            for (i = 0; i < NZ; i++) {
+                double z = s->z0[i] + s->zdt[i] * (tc - t0);
+                for (j = 0; j < NX; j++) z += s->zjac[i * NX + j] * (s->xt[j] - s->x0[j]);
+                s->zt[i] = z;
+            }
+        } else {
+            if (eval_at(s, m, tc, s->xt, NULL)) return -1;
+            model_event_indicators(m, s->zt);
+        }
         changed = crossed(m, s->z0, s->zt);
         if (changed) { b = tc; copy_z(zb, s->zt); kept_a++; kept_b = 0; }
         else         { a = tc; copy_z(za, s->zt); kept_b++; kept_a = 0; }

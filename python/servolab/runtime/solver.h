@@ -126,6 +126,10 @@ typedef struct SLSolver {
     double jac[SL_DIM(NX) * SL_DIM(NX)], lu[SL_DIM(NX) * SL_DIM(NX)];
     double ft[SL_DIM(NX)];
     int piv[SL_DIM(NX)];
+    /* dz/dx and dz/dt with J: for a model affine between events the event
+     * indicators are affine too, and the exponential method locates events
+     * on z0 + dz/dx (x - x0) + dz/dt (t - t0) without evaluating the model */
+    double zjac[SL_DIM(NZ) * SL_DIM(NX)], zdt[SL_DIM(NZ)];
     /* A time event exactly at the end of a doStep is handled there (the outputs
      * at t_end are the values after it), but the master sets the inputs valid
      * at t_end only afterwards: the model as it was just before that event is
