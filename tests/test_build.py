@@ -7,26 +7,29 @@ import sys
 import zipfile
 from pathlib import Path
 
+import pytest
 from fmpy.validation import validate_fmu
 
 import servolab
-from servolab.build import build_all
+from servolab.build import build_all, read_manifest
 
 ROOT = Path(__file__).resolve().parents[1]
 LIBRARY = ROOT / "modelica" / "ServoLab"
 
 
-def _build_in_subprocess(out_dir, seed):
-    code = ("import sys, servolab; servolab.build_fmu(sys.argv[1], 'ServoLab.Plants.VoltageDrive', sys.argv[2])")
+def _build_in_subprocess(model, out_dir, seed):
+    code = "import sys, servolab; servolab.build_fmu(sys.argv[1], sys.argv[2], sys.argv[3])"
     env = dict(os.environ, PYTHONHASHSEED=str(seed))
-    subprocess.run([sys.executable, "-c", code, str(LIBRARY), str(out_dir)], check=True, env=env, timeout=300)
-    return out_dir / "VoltageDrive.fmu"
+    subprocess.run([sys.executable, "-c", code, str(LIBRARY), model, str(out_dir)], check=True, env=env,
+                   timeout=300)
+    return out_dir / (model.rsplit(".", 1)[-1] + ".fmu")
 
 
-def test_same_sources_give_identical_fmus(tmp_path):
+@pytest.mark.parametrize("model", ["ServoLab.Plants.VoltageDrive", "ServoLab.Plants.PWMDrive"])
+def test_same_sources_give_identical_fmus(tmp_path, model):
     # different hash seeds change set/dict iteration orders inside Python
-    a = _build_in_subprocess(tmp_path / "a", 1)
-    b = _build_in_subprocess(tmp_path / "b", 2)
+    a = _build_in_subprocess(model, tmp_path / "a", 1)
+    b = _build_in_subprocess(model, tmp_path / "b", 2)
     with zipfile.ZipFile(a) as za, zipfile.ZipFile(b) as zb:
         assert za.namelist() == zb.namelist()
         for name in za.namelist():
@@ -96,3 +99,9 @@ def test_cli_build_model(tmp_path):
     assert proc.returncode == 0, proc.stderr
     assert (tmp_path / "VoltageDrive.fmu").is_file()
     assert validate_fmu(str(tmp_path / "VoltageDrive.fmu")) == []
+
+
+@pytest.mark.parametrize("target", read_manifest(ROOT / "fmus" / "manifest.toml"), ids=lambda t: t.model)
+def test_every_exported_fmu_validates(tmp_path, target):
+    fmu = servolab.build_fmu(target.path, target.model, tmp_path)
+    assert validate_fmu(str(fmu)) == []
