@@ -70,9 +70,6 @@ class CompiledModel:
     initial_dependencies: dict = field(default_factory=dict)
     source_files: list = field(default_factory=list)
 
-    def by_symbol(self):
-        return {v.symbol: v for v in self.variables}
-
 
 def _number(expr):
     try:

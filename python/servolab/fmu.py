@@ -74,7 +74,7 @@ def _find_compiler():
         "install one (e.g. apt-get install gcc) or set CC")
 
 
-def generate_sources(model, guid_seed=""):
+def generate_sources(model):
     """Return ({file name: text}, guid) of the C sources of `model`."""
     files = {}
     headers_dir = _fmi_headers_dir()
@@ -83,7 +83,7 @@ def generate_sources(model, guid_seed=""):
     for name in _FMI_HEADERS:
         files[name] = (headers_dir / name).read_text()
     files["model.c"] = generate_model_c(model)
-    digest = hashlib.sha256(guid_seed.encode())
+    digest = hashlib.sha256()
     for name in sorted(files):
         digest.update(name.encode() + b"\0" + files[name].encode() + b"\0")
     h = digest.hexdigest()
