@@ -470,6 +470,41 @@ static int affine_solution(const SLSolver *s, double tau, double *x)
         if (!autonomous) A[i * n + NX + 1] = s->ft[i] * tau;
     }
     if (!autonomous) A[(NX + 1) * n + NX] = tau;
+    {
+        /* small ||A||: the Taylor series of expm(A) e_NX, by matrix-vector products
+         * only (most switching intervals are shorter than the circuit's time constants) */
+        double norm = fabs(tau);   /* convergence is set by J*tau, not by the forcing column */
+        for (i = 0; i < NX; i++) {
+            double row = 0.0;
+            for (j = 0; j < NX; j++) row += fabs(A[i * n + j]);
+            if (row > norm) norm = row;
+        }
+        if (norm <= 1.0) {
+            double term[SL_NA], next[SL_NA], sum[SL_NA];
+            int k, q;
+            for (i = 0; i < n; i++) { term[i] = (i == NX); sum[i] = 0.0; }
+            for (k = 1; k <= 30; k++) {
+                double size = 0.0, total = 0.0;
+                for (i = 0; i < n; i++) {
+                    double acc = 0.0;
+                    for (q = 0; q < n; q++) acc += A[i * n + q] * term[q];
+                    next[i] = acc / k;
+                }
+                for (i = 0; i < n; i++) {
+                    double a, b;
+                    term[i] = next[i];
+                    sum[i] += term[i];
+                    a = fabs(term[i]);
+                    b = fabs(sum[i]);
+                    if (a > size) size = a;
+                    if (b > total) total = b;
+                }
+                if (size <= 1e-17 * total) break;
+            }
+            for (i = 0; i < NX; i++) x[i] = s->x0[i] + sum[i];
+            return 0;
+        }
+    }
     if (expm(n, A, E)) return 1;
     for (i = 0; i < NX; i++) x[i] = s->x0[i] + E[i * n + NX];
     return 0;
