@@ -397,3 +397,57 @@ def test_public_api():
     for name in ("cosimulate", "CosimResult", "control", "sensors", "ConfigurationError",
                  "CosimulationError", "ControllerError", "FMUError"):
         assert name in servolab.__all__
+
+
+class _GatePattern:
+    """Forward (gates = 1) until t_off, then coast (3): an Integer command."""
+
+    sample_period = 1e-3
+
+    def __init__(self, t_off):
+        self.t_off = t_off
+
+    def __call__(self, t, y):
+        return {"gates": 1 if t < self.t_off - 1e-12 else 3}
+
+
+def test_integer_inputs_are_commanded(fmu):
+    """GateDrive's Integer input driven by cosimulate equals a hand-written FMU2Slave loop."""
+    from fmpy import extract
+    from fmpy.fmi2 import FMU2Slave
+    from fmpy.model_description import read_model_description
+
+    fmu = fmu("ServoLab.Plants.GateDrive")
+    result = servolab.cosimulate(fmu, _GatePattern(5e-3), stop_time=10e-3, output_interval=1e-3)
+    assert list(result.samples["gates"][:7]) == [1, 1, 1, 1, 1, 3, 3]
+
+    md = read_model_description(str(fmu))
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    slave = FMU2Slave(guid=md.guid, unzipDirectory=extract(str(fmu)),
+                      modelIdentifier=md.coSimulation.modelIdentifier, instanceName="bare")
+    slave.instantiate()
+    slave.setupExperiment(startTime=0.0)
+    slave.enterInitializationMode()
+    slave.exitInitializationMode()
+    speeds = []
+    for k in range(10):
+        slave.setInteger([vr["gates"]], [1 if k < 5 else 3])
+        slave.doStep(k * 1e-3, 1e-3)
+        speeds.append(slave.getReal([vr["w_m"]])[0])
+    slave.terminate()
+    slave.freeInstance()
+    np.testing.assert_allclose(result.samples["w_m"][1:], speeds, rtol=1e-12)
+    assert speeds[4] > 10 and speeds[-1] < speeds[5]   # driven, then coasting down
+
+
+def test_integer_input_rejects_fractions(fmu):
+    fmu = fmu("ServoLab.Plants.GateDrive")
+
+    class Half:
+        sample_period = 1e-3
+
+        def __call__(self, t, y):
+            return {"gates": 1.5}
+
+    with pytest.raises(servolab.ControllerError, match="Integer input 'gates'"):
+        servolab.cosimulate(fmu, Half(), stop_time=2e-3)

@@ -89,8 +89,9 @@ class CosimResult:
     ----------
     samples : numpy.ndarray
         Structured array, one row per sampling instant: ``time``, every
-        measured name (FMU outputs, then sensor outputs), then every Real FMU
-        input with the value *commanded* at that instant (held commands and
+        measured name (FMU outputs, then sensor outputs), then every FMU
+        input (Real, then Integer and Boolean ones as whole numbers) with the
+        value *commanded* at that instant (held commands and
         start values for inputs the controller did not return; with a delay
         it takes effect ``delay`` later).
     trace : numpy.ndarray
@@ -343,7 +344,11 @@ def cosimulate(fmu, controller, stop_time=0.5, start_values=None, sensors=(), de
     md, unzip = _prepare(fmu)
     variables = {v.name: v for v in md.modelVariables}
     outputs = [v.name for v in md.modelVariables if v.causality == "output" and v.type == "Real"]
-    inputs = [v.name for v in md.modelVariables if v.causality == "input" and v.type == "Real"]
+    # Real inputs first, then Integer and Boolean ones (commanded as whole numbers)
+    input_types = {}
+    for kind in ("Real", "Integer", "Boolean"):
+        input_types.update({v.name: kind for v in md.modelVariables if v.causality == "input" and v.type == kind})
+    inputs = list(input_types)
     input_index = {n: i for i, n in enumerate(inputs)}
 
     starts = []
@@ -434,25 +439,38 @@ def cosimulate(fmu, controller, stop_time=0.5, start_values=None, sensors=(), de
         tr_vr = (fmi2ValueReference * n_tr)(*[variables[n].valueReference for n in trace_names])
         tr_buf = (fmi2Real * n_tr)()
         tr_np = np.ctypeslib.as_array(tr_buf)
-        in_vr = (fmi2ValueReference * n_in)(*[variables[n].valueReference for n in inputs])
-        in_buf = (fmi2Real * n_in)()
+        real_inputs = [n for n in inputs if input_types[n] == "Real"]
+        n_real = len(real_inputs)
+        in_vr = (fmi2ValueReference * n_real)(*[variables[n].valueReference for n in real_inputs])
+        in_buf = (fmi2Real * n_real)()
         in_np = np.ctypeslib.as_array(in_buf)
+        whole = {kind: [input_index[n] for n in inputs if input_types[n] == kind] for kind in ("Integer", "Boolean")}
+        whole_vr = {kind: [variables[inputs[i]].valueReference for i in idx] for kind, idx in whole.items()}
         get_real = slave.fmi2GetReal
         set_real = slave.fmi2SetReal
         do_step = slave.fmi2DoStep
         try:
-            if n_in:
-                get_real(comp, in_vr, n_in, in_buf)   # start values of the inputs
+            if n_real:
+                get_real(comp, in_vr, n_real, in_buf)   # start values of the inputs
             get_real(comp, tr_vr, n_tr, tr_buf)
+            cmd = np.concatenate([in_np, slave.getInteger(whole_vr["Integer"]) if whole["Integer"] else [],
+                                  slave.getBoolean(whole_vr["Boolean"]) if whole["Boolean"] else []]).astype(float)
         except Exception as exc:
             raise _fmu_error(exc, 0.0, logger, " (reading start values)") from exc
-        cmd = in_np.copy()        # latest commanded values (applied or pending)
+
+        int_idx, int_vr = whole["Integer"], whole_vr["Integer"]
+        bool_idx, bool_vr = whole["Boolean"], whole_vr["Boolean"]
 
         def apply_command(t):
-            """The commanded values become the FMU's inputs at t."""
-            in_np[:] = cmd
+            """The commanded values (latest, applied or pending in cmd) become the FMU's inputs at t."""
             try:
-                set_real(comp, in_vr, n_in, in_buf)
+                if n_real:
+                    in_np[:] = cmd[:n_real]
+                    set_real(comp, in_vr, n_real, in_buf)
+                if int_idx:
+                    slave.setInteger(int_vr, [int(cmd[i]) for i in int_idx])
+                if bool_idx:
+                    slave.setBoolean(bool_vr, [bool(cmd[i]) for i in bool_idx])
             except Exception as exc:
                 raise _fmu_error(exc, t, logger, " (setting inputs)") from exc
         trace[0, 1:] = tr_np
@@ -535,6 +553,10 @@ def cosimulate(fmu, controller, stop_time=0.5, start_values=None, sensors=(), de
                     if not math.isfinite(value):
                         raise ControllerError(f"the controller returned {value} for input "
                                               f"{name!r} at t = {t:.9g} s", time=t, name=name)
+                    if input_types[name] != "Real" and value != round(value):
+                        raise ControllerError(f"the controller returned {value} for the "
+                                              f"{input_types[name]} input {name!r} at t = {t:.9g} s",
+                                              time=t, name=name)
                     cmd[i] = value
                 if immediate:
                     apply_command(t)
