@@ -105,3 +105,18 @@ def test_cli_build_model(tmp_path):
 def test_every_exported_fmu_validates(tmp_path, target):
     fmu = servolab.build_fmu(target.path, target.model, tmp_path)
     assert validate_fmu(str(fmu)) == []
+
+
+EXAMPLES = (LIBRARY / "Examples" / "package.order").read_text().split()
+
+
+@pytest.mark.parametrize("example", EXAMPLES)
+def test_library_examples_build_and_run(tmp_path, example):
+    """Every example of the library compiles, validates and runs its experiment annotation."""
+    from fmpy import simulate_fmu
+    import numpy as np
+
+    fmu = servolab.build_fmu(LIBRARY, f"ServoLab.Examples.{example}", tmp_path)
+    assert validate_fmu(str(fmu)) == []
+    result = simulate_fmu(str(fmu), fmi_type="CoSimulation")
+    assert result["time"][-1] > 0 and all(np.isfinite(result[n]).all() for n in result.dtype.names)
