@@ -23,7 +23,7 @@ import numpy as np
 from fmpy.fmi2 import FMU2Slave
 
 import servolab
-from servolab.build import build_all
+from servolab.compiler.manifest import build_all
 from servolab.control import PID
 
 ROOT = Path(__file__).resolve().parents[1]

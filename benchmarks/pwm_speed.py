@@ -24,7 +24,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "experiments"))
 import pwm_common as pc  # noqa: E402
 
-from servolab import cosim  # noqa: E402
+from servolab.sim import cosim  # noqa: E402
 from servolab.control import PI  # noqa: E402
 
 WRAPPER = "model W\n  ServoLab.Plants.PWMDrive p(m=0.5, tau_ext=0);\nend W;\n"

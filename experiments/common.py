@@ -30,7 +30,7 @@ def voltage_drive_fmu(fmu=None):
     """Path of VoltageDrive.fmu: `fmu` if given, else fmus/VoltageDrive.fmu (built if stale)."""
     if fmu is not None:
         return Path(fmu)
-    from servolab.build import build_all
+    from servolab.compiler.manifest import build_all
     for path in build_all(ROOT / "fmus" / "manifest.toml", log=lambda line: None):
         if path.name == "VoltageDrive.fmu":
             return path

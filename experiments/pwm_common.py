@@ -35,7 +35,7 @@ def fmu_path(name, fmu=None):
     """Path of fmus/<name>.fmu (built by servolab.build.build_all if stale), or `fmu`."""
     if fmu is not None:
         return Path(fmu)
-    from servolab.build import build_all
+    from servolab.compiler.manifest import build_all
     for path in build_all(ROOT / "fmus" / "manifest.toml", log=lambda line: None):
         if path.name == f"{name}.fmu":
             return path

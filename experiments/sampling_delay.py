@@ -22,7 +22,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 import common  # noqa: E402
 from common import analysis  # noqa: E402
 
-from servolab import cosim  # noqa: E402
+from servolab.sim import cosim  # noqa: E402
 from servolab.plotting import save_figure  # noqa: E402
 
 SAMPLE_PERIODS = np.array([0.25, 0.5, 1.0, 1.5, 2.0, 2.5, 3.0, 3.5, 4.0]) * 1e-3

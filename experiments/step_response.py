@@ -20,7 +20,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 import common  # noqa: E402
 from common import analysis  # noqa: E402
 
-from servolab import cosim  # noqa: E402
+from servolab.sim import cosim  # noqa: E402
 from servolab.plotting import save_figure  # noqa: E402
 
 METRIC_HEADER = ["controller", "source", "rise_time_s", "overshoot_pct", "settling_time_s",

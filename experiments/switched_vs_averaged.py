@@ -31,7 +31,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import pwm_common as pc  # noqa: E402
 
-from servolab import cosim  # noqa: E402
+from servolab.sim import cosim  # noqa: E402
 from servolab.control import PI  # noqa: E402
 from servolab.plotting import save_figure  # noqa: E402
 

@@ -1,14 +1,58 @@
-"""servolab: robot joint drives as acausal Modelica models, exported as FMI 2.0 FMUs."""
+"""servolab: robot joint drives as acausal Modelica models, exported as FMI 2.0 FMUs.
+
+The package is organised by role:
+
+* :mod:`servolab.compiler` -- Modelica (through rumoca) to FMI 2.0 FMUs: front-end
+  adapter, flat model, passes, C code generation, packaging, manifest builds;
+* :mod:`servolab.sim` -- the plant layer (:class:`Plant`) and the co-simulation
+  master (:func:`cosimulate`);
+* :mod:`servolab.analysis` -- step metrics, linearization, sampled-loop
+  prediction, frequency responses, PWM ripple;
+* :mod:`servolab.control`, :mod:`servolab.sensors` -- digital controllers and
+  sampled sensors; :mod:`servolab.plotting`, :mod:`servolab.errors`.
+
+``import servolab`` loads neither sympy nor rumoca nor the compiler: the build
+functions and the analysis package are imported when first used, so a process
+that only co-simulates (a sweep worker) starts fast.
+"""
+
+from importlib import import_module
+
+from .errors import (AnalysisError, ConfigurationError, ControllerError, CosimulationError,
+                     FMUError, ModelError, ServoLabError, StructureError, ToolchainError,
+                     UnsupportedError)
+from .sim import CosimResult, Plant, cosimulate
 
 __version__ = "0.1.0"
 
-from .errors import (ConfigurationError, ControllerError, CosimulationError, FMUError,  # noqa: E402
-                     ModelError, ServoLabError, StructureError, ToolchainError, UnsupportedError)
-from .fmu import build_fmu  # noqa: E402
-from .cosim import CosimResult, cosimulate  # noqa: E402
-from . import control, sensors  # noqa: E402
-from . import analysis  # noqa: E402
+# name -> module that defines it, imported on first access (PEP 562)
+_LAZY = {
+    "build_fmu": "servolab.compiler.packaging",
+    "build_all": "servolab.compiler.manifest",
+    "analysis": "servolab.analysis",
+    "compiler": "servolab.compiler",
+    "control": "servolab.control",
+    "sensors": "servolab.sensors",
+    "plotting": "servolab.plotting",
+}
 
-__all__ = ["__version__", "build_fmu", "cosimulate", "CosimResult", "control", "sensors",
+__all__ = ["__version__", "build_fmu", "build_all", "cosimulate", "CosimResult", "Plant",
+           "analysis", "compiler", "control", "sensors", "plotting",
            "ServoLabError", "ModelError", "UnsupportedError", "StructureError", "ToolchainError",
-           "ConfigurationError", "CosimulationError", "ControllerError", "FMUError"]
+           "ConfigurationError", "CosimulationError", "ControllerError", "FMUError",
+           "AnalysisError"]
+
+
+def __getattr__(name):
+    module = _LAZY.get(name)
+    if module is None:
+        raise AttributeError(f"module 'servolab' has no attribute {name!r}")
+    value = import_module(module)
+    if not module.endswith("." + name):
+        value = getattr(value, name)
+    globals()[name] = value
+    return value
+
+
+def __dir__():
+    return sorted(set(globals()) | set(_LAZY))

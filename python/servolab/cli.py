@@ -10,8 +10,8 @@ __all__ = ["main"]
 
 
 def _build(args):
-    from .build import build_all
-    from .fmu import build_fmu
+    from .compiler.manifest import build_all
+    from .compiler.packaging import build_fmu
 
     if args.source is None:
         if args.model or args.out:
@@ -25,7 +25,7 @@ def _build(args):
 
 
 def _demo(args):
-    from .build import build_all
+    from .compiler.manifest import build_all
     from .examples import voltage_drive_step
 
     fmus = build_all(args.manifest)

@@ -15,6 +15,7 @@ __all__ = [
     "CosimulationError",
     "ControllerError",
     "FMUError",
+    "AnalysisError",
 ]
 
 
@@ -117,3 +118,7 @@ class FMUError(CosimulationError):
         self.status = status
         self.log = list(log)
         super().__init__(message, time=time, name=function)
+
+
+class AnalysisError(ServoLabError, ValueError):
+    """Bad arguments to an analysis function, or an FMU that cannot be linearized."""

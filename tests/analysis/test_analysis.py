@@ -311,7 +311,7 @@ def test_cosimulated_samples_match_prediction(fmu, frac):
     """Acceptance: ideal sensing, PD position loop on VoltageDrive: result.samples
     within 0.5 % of the step of the python-control discrete prediction at every sample,
     for delay = 0, Ts/2, Ts."""
-    from servolab import cosim
+    from servolab.sim import cosim
 
     Ts, stop = 1e-3, 0.2
     res = cosim.cosimulate(fmu(MODEL), _pd(Ts), stop_time=stop, delay=frac * Ts)
@@ -392,7 +392,7 @@ def test_pid_loop_prediction_minimal_and_matches_cosimulation(fmu):
     (integrator + derivative filter), the predicted loop is stable, and the
     co-simulated samples follow it; expected values from the independent loop
     (closed-form plant, c2d at Ts/2, hand-written PID transfer functions)."""
-    from servolab import cosim
+    from servolab.sim import cosim
     from servolab.control import PID
 
     Ts, frac, ki = 1e-3, 0.5, 7000.0

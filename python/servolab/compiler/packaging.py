@@ -18,10 +18,10 @@ import tempfile
 import zipfile
 from pathlib import Path
 
-from . import __version__
+from .. import __version__
 from .codegen import generate_config_h, generate_model_c
-from .compiler import compile_flat_model
-from .errors import ModelError, ToolchainError
+from .pipeline import compile_flat_model
+from ..errors import ModelError, ToolchainError
 from .frontend import RUMOCA_VERSION, load_flat_model
 from .model_description import model_description_xml
 
@@ -126,7 +126,7 @@ def build_fmu(path, model, out_dir, *, stamp=None):
         Where ``<ShortName>.fmu`` is written.
     stamp : str, optional
         Text stored as ``resources/build-inputs.txt`` (used by
-        :func:`servolab.build.build_all` to skip unchanged rebuilds).
+        :func:`servolab.compiler.manifest.build_all` to skip unchanged rebuilds).
 
     Returns
     -------

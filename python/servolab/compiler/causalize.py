@@ -11,7 +11,7 @@ from dataclasses import dataclass, field
 
 import sympy
 
-from .errors import StructureError
+from ..errors import StructureError
 from .structure import blt, maximum_matching
 
 __all__ = ["Assignment", "LinearSystem", "NonlinearSystem", "causalize"]

@@ -1,4 +1,4 @@
-"""C code generation: a :class:`~servolab.compiler.CompiledModel` -> ``config.h`` + ``model.c``.
+"""C code generation: a :class:`~servolab.compiler.pipeline.CompiledModel` -> ``config.h`` + ``model.c``.
 
 The generated files implement ``runtime/model.h``; everything else in the
 FMU is the fixed runtime.  Model names only ever reach the C code as escaped
@@ -11,7 +11,7 @@ import sympy
 from sympy.printing.c import C99CodePrinter
 
 from .causalize import Assignment, LinearSystem
-from .errors import UnsupportedError
+from ..errors import UnsupportedError
 from .flatmodel import TIME
 
 __all__ = ["generate_config_h", "generate_model_c", "c_string", "SOLVER_METHODS"]

@@ -9,7 +9,7 @@ import pytest
 
 import servolab
 
-ERRORS = Path(__file__).parent / "models" / "errors"
+ERRORS = Path(__file__).resolve().parents[1] / "models" / "errors"
 
 # (model file, the message must contain these)
 CASES = {
@@ -51,7 +51,7 @@ def test_api_raises_typed_errors(name, kind, tmp_path):
 
 def test_missing_compiler(tmp_path):
     env = dict(os.environ, CC=str(tmp_path / "no-such-cc"))
-    model = Path(__file__).parent / "models" / "Aliases.mo"
+    model = Path(__file__).resolve().parents[1] / "models" / "Aliases.mo"
     proc = run_cli("build", str(model), "--model", "Aliases", "--out", str(tmp_path), env=env)
     assert proc.returncode == 1
     assert "Traceback" not in proc.stderr

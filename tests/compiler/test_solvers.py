@@ -10,7 +10,7 @@ from fmpy import simulate_fmu
 
 import servolab
 
-MODELS = Path(__file__).parent / "models"
+MODELS = Path(__file__).resolve().parents[1] / "models"
 
 
 def ramp_rc(t, k=10.0, tau=0.02, t_off=0.05):

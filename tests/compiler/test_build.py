@@ -11,9 +11,9 @@ import pytest
 from fmpy.validation import validate_fmu
 
 import servolab
-from servolab.build import build_all, read_manifest
+from servolab.compiler.manifest import build_all, read_manifest
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 LIBRARY = ROOT / "modelica" / "ServoLab"
 
 

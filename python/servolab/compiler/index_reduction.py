@@ -15,7 +15,7 @@ import random
 import numpy as np
 import sympy
 
-from .errors import StructureError, UnsupportedError
+from ..errors import StructureError, UnsupportedError
 from .flatmodel import TIME, Equation
 from .structure import augment, maximum_matching
 

@@ -16,17 +16,14 @@ import tomllib
 import zipfile
 from pathlib import Path
 
-from . import __version__
-from .errors import ModelError
-from .fmu import RUNTIME_DIR, build_fmu, model_identifier
+from .. import __version__
+from ..errors import ModelError
+from .packaging import RUNTIME_DIR, build_fmu, model_identifier
 from .frontend import RUMOCA_VERSION
 
 __all__ = ["build_all", "find_manifest", "read_manifest", "BuildTarget"]
 
 MANIFEST_NAME = "manifest.toml"
-#: The modules that turn Modelica into an FMU: a change in them rebuilds every FMU.
-COMPILER_MODULES = ("frontend", "flatmodel", "alias", "index_reduction", "structure", "causalize",
-                    "compiler", "codegen", "model_description", "fmu", "errors")
 
 
 class BuildTarget:
@@ -78,9 +75,10 @@ def _inputs_digest(target):
     for mo in sorted(root.rglob("*")):
         if mo.is_file() and mo.suffix in (".mo", ".order"):
             digest.update(str(mo.relative_to(root)).encode() + b"\0" + mo.read_bytes() + b"\0")
+    # the modules that turn Modelica into an FMU: a change in them rebuilds every FMU
     package = Path(__file__).parent
-    compiler = [package / f"{name}.py" for name in COMPILER_MODULES]
-    for src in sorted(compiler + list(RUNTIME_DIR.glob("*.[ch]"))):
+    compiler = [*package.glob("*.py"), package.parent / "errors.py", *RUNTIME_DIR.glob("*.[ch]")]
+    for src in sorted(compiler):
         digest.update(src.name.encode() + b"\0" + src.read_bytes() + b"\0")
     return digest.hexdigest()
 

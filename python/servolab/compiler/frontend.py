@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 import sympy
 
-from .errors import ModelError, UnsupportedError
+from ..errors import ModelError, UnsupportedError
 from .flatmodel import TIME, Assertion, Equation, FlatModel, Relation, SourceLocation, Variable, WhenAssignment
 
 __all__ = ["load_flat_model", "RUMOCA_VERSION"]

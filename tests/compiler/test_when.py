@@ -12,7 +12,7 @@ from fmpy.validation import validate_fmu
 
 import servolab
 
-MODELS = Path(__file__).parent / "models"
+MODELS = Path(__file__).resolve().parents[1] / "models"
 
 
 @pytest.fixture(scope="module")

@@ -1,6 +1,6 @@
 """The flat model: servolab's front-end independent intermediate form.
 
-A front-end (today :mod:`servolab.frontend`, wrapping rumoca) turns Modelica
+A front-end (today :mod:`servolab.compiler.frontend`, wrapping rumoca) turns Modelica
 source into a :class:`FlatModel`: scalar variables, scalar residual equations
 ``0 = residual`` over sympy expressions, and the relations that generate
 events.  Every later stage of the compiler works on this form only.

@@ -13,7 +13,7 @@ import sympy
 
 from .alias import eliminate_aliases
 from .causalize import Assignment, LinearSystem, causalize
-from .errors import ModelError
+from ..errors import ModelError
 from .flatmodel import TIME
 from .index_reduction import reduce_index
 

@@ -1,0 +1,588 @@
+"""The plant layer: the only code in servolab that opens and drives an FMU.
+
+A :class:`Plant` is one instance of an FMI 2.0 FMU, Co-Simulation or Model
+Exchange.  It
+
+* extracts the FMU once per process (cached by the file's content, removed at
+  exit, also in pool workers, and at once when extraction fails);
+* instantiates it with logger callbacks that collect the FMU's messages
+  (the last :data:`LOG_LINES`), so every failing FMI call becomes an
+  :class:`~servolab.errors.FMUError` that names the function, the time and
+  includes the log;
+* sets and gets variables by name with their declared type: a value that does
+  not fit the type (a fraction for an Integer, 2 for a Boolean, a number
+  beyond 32 bits, a non-finite Real) is a
+  :class:`~servolab.errors.ConfigurationError`, never a silent wrap;
+* steps (:meth:`Plant.step_to`), resets through ``fmi2Reset`` (so a sweep
+  worker reuses one instance) and frees itself as a context manager.
+
+Lifecycle::
+
+    with Plant("fmus/VoltageDrive.fmu") as plant:     # instantiated
+        plant.initialize({"R": 1.2})                  # setup, start values, init
+        plant.step_to(0.1)
+        plant.get(["w_l", "i"])
+        plant.reset()                                 # back to instantiated
+        plant.initialize({"R": 1.5})
+"""
+
+from __future__ import annotations
+
+import atexit
+import ctypes
+import hashlib
+import math
+import multiprocessing.util
+import os
+import shutil
+import tempfile
+from collections import deque
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..errors import ConfigurationError, FMUError
+
+__all__ = ["Plant", "VariableInfo", "RealVector", "LOG_LINES"]
+
+#: FMU log messages kept for error reports.
+LOG_LINES = 200
+
+_STATUS = ("OK", "WARNING", "DISCARD", "ERROR", "FATAL", "PENDING")
+_INT_MIN, _INT_MAX = -2**31, 2**31 - 1
+_MAX_EVENT_ITERATIONS = 100
+
+
+@dataclass(frozen=True)
+class VariableInfo:
+    """What the model description says about one variable.
+
+    Attributes
+    ----------
+    name, type, causality, variability : str
+        As declared (type ``"Real"``, ``"Integer"``, ``"Boolean"``, ...).
+    initial : str or None
+        ``"exact"``, ``"approx"``, ``"calculated"`` or None.
+    unit : str or None
+        The unit of a Real (from its declared type when it has none itself).
+    description : str or None
+        The variable's description string.
+    start : str or None
+        The declared start value, as written in the model description.
+    nominal : float or None
+        The declared nominal value of a Real.
+    value_reference : int
+        The FMI value reference.
+    """
+
+    name: str
+    type: str
+    causality: str
+    variability: str
+    initial: str | None
+    unit: str | None
+    description: str | None
+    start: str | None
+    nominal: float | None
+    value_reference: int
+
+    @property
+    def settable_before_initialization(self) -> bool:
+        """True if a start value may be set before initialization."""
+        if self.variability == "constant":
+            return False
+        return self.causality in ("parameter", "input") or self.initial in ("exact", "approx")
+
+
+# ---- extraction, once per process ------------------------------------------------------
+
+class _Extracted:
+    """FMUs extracted by this process, keyed by the SHA-256 of the file."""
+
+    def __init__(self):
+        self._dirs = {}         # digest -> (model description, directory)
+        self._owned = []        # (pid, directory) created here, removed at exit
+
+    def get(self, fmu):
+        import fmpy
+
+        path = Path(fmu)
+        if not path.exists():
+            raise ConfigurationError(f"FMU {str(path)!r} not found", name=str(path))
+        if path.is_dir():
+            return _read_model_description(path), str(path)
+        digest = hashlib.sha256(path.read_bytes()).hexdigest()
+        if digest not in self._dirs:
+            md = _read_model_description(path)
+            unzip = tempfile.mkdtemp(prefix="servolab_fmu_")
+            try:
+                fmpy.extract(str(path), unzip)
+            except Exception as exc:
+                shutil.rmtree(unzip, ignore_errors=True)
+                raise ConfigurationError(f"cannot extract {str(path)!r}: {exc}",
+                                         name=str(path)) from exc
+            self._owned.append((os.getpid(), unzip))
+            self._dirs[digest] = (md, unzip)
+        return self._dirs[digest]
+
+    def cleanup(self):
+        """Remove the directories this process extracted (not a parent's, after fork)."""
+        pid = os.getpid()
+        for owner, unzip in self._owned:
+            if owner == pid:
+                shutil.rmtree(unzip, ignore_errors=True)
+        self._owned = [(o, d) for o, d in self._owned if o != pid]
+        self._dirs = {k: v for k, v in self._dirs.items() if os.path.isdir(v[1])}
+
+
+def _read_model_description(path):
+    import fmpy
+
+    try:
+        return fmpy.read_model_description(str(path))
+    except Exception as exc:
+        raise ConfigurationError(f"cannot read the model description of {str(path)!r}: {exc}",
+                                 name=str(path)) from exc
+
+
+_EXTRACTED = _Extracted()
+atexit.register(_EXTRACTED.cleanup)
+# multiprocessing workers leave through os._exit, which skips atexit; their
+# finalizers with an exit priority still run
+multiprocessing.util.Finalize(None, _EXTRACTED.cleanup, exitpriority=10)
+
+
+# ---- logger callbacks ------------------------------------------------------------------
+
+class _Logger:
+    """fmi2 callback functions whose logger collects the FMU's messages."""
+
+    def __init__(self):
+        from fmpy import calloc, free
+        from fmpy.fmi2 import (fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
+                               fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
+
+        self.messages = deque(maxlen=LOG_LINES)
+        self.callbacks = fmi2CallbackFunctions()
+        self._logger = fmi2CallbackLoggerTYPE(self._log)
+        self.callbacks.logger = self._logger
+        self.callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+        self.callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+        try:
+            from fmpy.logging import addLoggerProxy
+
+            addLoggerProxy(ctypes.byref(self.callbacks))   # formats printf-style messages
+        except Exception:  # pragma: no cover - proxy not available on this platform
+            pass
+
+    def _log(self, env, instance, status, category, message):
+        label = _STATUS[status] if 0 <= status < len(_STATUS) else str(status)
+        text = message.decode("utf-8", "replace") if message else ""
+        cat = category.decode("utf-8", "replace") if category else ""
+        self.messages.append(f"[{label}] {cat}: {text}" if cat else f"[{label}] {text}")
+
+
+def _fmu_error(exc, t, log, what):
+    """The :class:`FMUError` for an exception `exc` of an FMI call at time `t`."""
+    from fmpy.fmi1 import FMICallException
+
+    log = list(log)
+    if isinstance(exc, FMICallException):
+        function, status = exc.function, exc.status
+        label = (_STATUS[status] if 0 <= status < len(_STATUS) else str(status)).lower()
+        head = f"{function} failed with status {status} ({label}) at t = {t:.9g} s{what}"
+    else:
+        function, status = None, None
+        head = f"FMU call failed at t = {t:.9g} s{what}: {exc}"
+    body = ("; FMU log:\n  " + "\n  ".join(log)) if log else " (the FMU logged nothing)"
+    return FMUError(head + body, time=t, function=function, status=status, log=log)
+
+
+# ---- typed values ----------------------------------------------------------------------
+
+def _typed(info, value):
+    """`value` converted to the declared type of `info`, or a ConfigurationError."""
+    kind = info.type
+    if kind == "String":
+        return str(value)
+    try:
+        number = float(value)
+    except (TypeError, ValueError):
+        raise ConfigurationError(f"{info.name!r} ({kind}) must be a number, got {value!r}",
+                                 name=info.name) from None
+    if not math.isfinite(number):
+        raise ConfigurationError(f"{info.name!r} ({kind}) must be finite, got {value!r}",
+                                 name=info.name)
+    if kind == "Real":
+        return number
+    if number != round(number):
+        raise ConfigurationError(f"{info.name!r} is {kind}; {value!r} is not a whole number",
+                                 name=info.name)
+    if kind == "Boolean":
+        if number not in (0.0, 1.0):
+            raise ConfigurationError(f"{info.name!r} is Boolean; {value!r} is neither 0/False "
+                                     f"nor 1/True", name=info.name)
+        return bool(number)
+    if not _INT_MIN <= number <= _INT_MAX:
+        raise ConfigurationError(f"{info.name!r} is {kind}; {value!r} is outside the 32-bit "
+                                 f"range [{_INT_MIN}, {_INT_MAX}]", name=info.name)
+    return int(number)
+
+
+class RealVector:
+    """Repeated access to a fixed list of Real variables through one buffer.
+
+    ``values`` is a numpy view of the buffer: :meth:`read` fills it with
+    ``fmi2GetReal``, :meth:`write` sends it with ``fmi2SetReal``.  Made by
+    :meth:`Plant.real_vector`; used in the co-simulation loop where a call per
+    name would cost more than the FMU's step.
+    """
+
+    def __init__(self, plant: Plant, names: Sequence[str]):
+        from fmpy.fmi2 import fmi2Real, fmi2ValueReference
+
+        infos = [plant.info(n) for n in names]
+        for info in infos:
+            if info.type != "Real":
+                raise ConfigurationError(f"{info.name!r} is {info.type}, not Real",
+                                         name=info.name)
+        self.names = tuple(names)
+        self._plant = plant
+        self._n = len(infos)
+        self._vr = (fmi2ValueReference * self._n)(*[i.value_reference for i in infos])
+        self._buf = (fmi2Real * self._n)()
+        self.values = np.ctypeslib.as_array(self._buf) if self._n else np.zeros(0)
+
+    def read(self) -> np.ndarray:
+        """Fill :attr:`values` from the FMU and return it (the same array each time)."""
+        if self._n:
+            try:
+                self._plant._fmu.fmi2GetReal(self._plant._component, self._vr, self._n, self._buf)
+            except Exception as exc:
+                raise self._plant.error(exc, " (fmi2GetReal)") from exc
+        return self.values
+
+    def write(self, values: Iterable[float] | None = None) -> None:
+        """Send `values` (default: :attr:`values` as it is) to the FMU."""
+        if values is not None:
+            self.values[:] = values
+        if self._n:
+            try:
+                self._plant._fmu.fmi2SetReal(self._plant._component, self._vr, self._n, self._buf)
+            except Exception as exc:
+                raise self._plant.error(exc, " (setting inputs)") from exc
+
+
+# ---- the plant -------------------------------------------------------------------------
+
+class Plant:
+    """One instance of an FMI 2.0 FMU (Co-Simulation or Model Exchange).
+
+    Parameters
+    ----------
+    fmu : str or pathlib.Path
+        The ``.fmu`` file or an extracted FMU directory.
+    interface : {"CoSimulation", "ModelExchange"}
+        Which interface to instantiate.
+    instance_name : str, optional
+        Default ``servolab_<pid>``.
+
+    Attributes
+    ----------
+    model_name : str
+        The model's name.
+    variables : dict of str to VariableInfo
+        Every variable of the model description, in its order.
+    time : float
+        The instance's current time [s].
+    log : collections.deque of str
+        The FMU's last log messages.
+
+    Raises
+    ------
+    ConfigurationError
+        The file is missing, is not an FMU or lacks the interface.
+    FMUError
+        ``fmi2Instantiate`` failed.
+    """
+
+    def __init__(self, fmu: str | os.PathLike, interface: str = "CoSimulation",
+                 instance_name: str | None = None):
+        from fmpy.fmi2 import FMU2Model, FMU2Slave
+
+        if interface not in ("CoSimulation", "ModelExchange"):
+            raise ConfigurationError(f"interface must be 'CoSimulation' or 'ModelExchange', "
+                                     f"got {interface!r}", name="interface")
+        self.path = Path(fmu)
+        md, unzip = _EXTRACTED.get(fmu)
+        side = md.coSimulation if interface == "CoSimulation" else md.modelExchange
+        if side is None:
+            raise ConfigurationError(f"{str(self.path)!r} has no {interface} interface",
+                                     name=str(self.path))
+        self.interface = interface
+        self.model_description = md
+        self.model_name = md.modelName
+        self.guid = md.guid
+        self.variables = {v.name: _variable_info(v) for v in md.modelVariables}
+        self.provides_directional_derivative = bool(side.providesDirectionalDerivative)
+        self.time = 0.0
+        self._logger = _Logger()
+        self.log = self._logger.messages
+        cls = FMU2Slave if interface == "CoSimulation" else FMU2Model
+        self._fmu = cls(guid=md.guid, unzipDirectory=unzip, modelIdentifier=side.modelIdentifier,
+                        instanceName=instance_name or f"servolab_{os.getpid()}")
+        self._instantiated = self._initialized = False
+        self._call("instantiation", self._fmu.instantiate, callbacks=self._logger.callbacks)
+        self._instantiated = True
+        self._component = self._fmu.component
+
+    # ---- description ---------------------------------------------------------------
+
+    def info(self, name: str) -> VariableInfo:
+        """The :class:`VariableInfo` of `name`; ConfigurationError if there is none."""
+        try:
+            return self.variables[name]
+        except KeyError:
+            raise ConfigurationError(f"unknown variable {name!r} (not in {self.model_name})",
+                                     name=name) from None
+
+    def names(self, causality: str, type: str | None = None) -> list[str]:
+        """Names of the variables of a causality (and type), in model-description order."""
+        return [v.name for v in self.variables.values()
+                if v.causality == causality and (type is None or v.type == type)]
+
+    @property
+    def state_names(self) -> list[str]:
+        """The continuous states, in the order of ``ModelStructure/Derivatives``."""
+        return [d.variable.derivative.name for d in self.model_description.derivatives]
+
+    # ---- lifecycle -----------------------------------------------------------------
+
+    def initialize(self, start_values: Mapping[str, Any] | None = None, *,
+                   tolerance: float | None = None, start_time: float = 0.0,
+                   before_initialization: Mapping[str, Any] | None = None) -> None:
+        """Set up the experiment, set start values and run the initialization.
+
+        Parameters
+        ----------
+        start_values : dict, optional
+            Parameters, inputs and states with a settable start value, set
+            before initialization with their declared types.
+        tolerance : float, optional
+            Relative tolerance for the FMU's integrator; default its own.
+        start_time : float
+            The experiment's start time [s].
+        before_initialization : dict, optional
+            More values set after `start_values` (e.g. inputs of an operating
+            point); the same rules apply.
+
+        Raises
+        ------
+        ConfigurationError
+            An unknown name, a variable without a settable start value, or a
+            value that does not fit the variable's type.
+        FMUError
+            An FMI call failed (e.g. a parameter rejected at initialization).
+        """
+        values = [*(start_values or {}).items(), *(before_initialization or {}).items()]
+        checked = [(self._settable(name), value) for name, value in values]
+        typed = [(info, _typed(info, value)) for info, value in checked]
+        self.time = float(start_time)
+        self._call("setup", self._fmu.setupExperiment, tolerance=tolerance, startTime=self.time)
+        for info, value in typed:
+            self._set_typed(info, value, "setting start values")
+        self._call("initialization", self._fmu.enterInitializationMode)
+        self._call("initialization", self._fmu.exitInitializationMode)
+        self._initialized = True
+        if self.interface == "ModelExchange":
+            self._event_iteration()
+            self._call("initialization", self._fmu.enterContinuousTimeMode)
+
+    def reset(self) -> None:
+        """``fmi2Reset``: back to the instantiated state; call :meth:`initialize` again."""
+        self._call("reset", self._fmu.reset)
+        self._initialized = False
+        self.time = 0.0
+
+    def free(self) -> None:
+        """Terminate (if initialized) and free the instance; safe to call twice."""
+        if not getattr(self, "_instantiated", False):
+            return
+        try:
+            if self._initialized:
+                self._fmu.terminate()
+        except Exception:
+            pass        # freeing must go on; the instance is gone either way
+        try:
+            self._fmu.freeInstance()
+        except Exception:
+            pass
+        self._instantiated = self._initialized = False
+
+    def __enter__(self) -> Plant:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.free()
+
+    def __del__(self):
+        self.free()
+
+    # ---- values ----------------------------------------------------------------------
+
+    def set(self, name: str, value: Any) -> None:
+        """Set one variable (an input, or a start value before initialization)."""
+        info = self.info(name)
+        self._set_typed(info, _typed(info, value), f"setting {name}")
+
+    def set_values(self, values: Mapping[str, Any]) -> None:
+        """Set several variables; every value is checked before any is set."""
+        typed = [(self.info(n), v) for n, v in values.items()]
+        typed = [(info, _typed(info, v)) for info, v in typed]
+        for info, value in typed:
+            self._set_typed(info, value, f"setting {info.name}")
+
+    def typed(self, name: str, value: Any) -> float | int | bool | str:
+        """`value` converted to the declared type of `name` (ConfigurationError if it does not fit)."""
+        return _typed(self.info(name), value)
+
+    def get(self, names: Sequence[str]) -> np.ndarray:
+        """Current values of Real variables as a float array."""
+        infos = [self.info(n) for n in names]
+        for info in infos:
+            if info.type != "Real":
+                raise ConfigurationError(f"{info.name!r} is {info.type}; use get_value",
+                                         name=info.name)
+        vr = [i.value_reference for i in infos]
+        return np.array(self._call(f"reading {', '.join(names)}", self._fmu.getReal, vr),
+                        dtype=float)
+
+    def get_value(self, name: str) -> float | int | bool | str:
+        """Current value of one variable with its declared type."""
+        info = self.info(name)
+        getter = {"Real": self._fmu.getReal, "Integer": self._fmu.getInteger,
+                  "Enumeration": self._fmu.getInteger, "Boolean": self._fmu.getBoolean,
+                  "String": self._fmu.getString}[info.type]
+        return self._call(f"reading {name}", getter, [info.value_reference])[0]
+
+    def real_vector(self, names: Sequence[str]) -> RealVector:
+        """A :class:`RealVector` over the Real variables `names`."""
+        return RealVector(self, names)
+
+    # ---- Co-Simulation ---------------------------------------------------------------
+
+    def step_to(self, t: float) -> None:
+        """One ``fmi2DoStep`` from :attr:`time` to `t` (nothing if `t` is not later)."""
+        if t > self.time:
+            try:
+                self._fmu.fmi2DoStep(self._component, self.time, t - self.time, 1)
+            except Exception as exc:
+                raise self.error(exc, f" (step to t = {t:.9g} s)") from exc
+            self.time = t
+
+    def sample(self, times: Iterable[float], names: Sequence[str]) -> np.ndarray:
+        """Step to every time in `times` (increasing); the Real `names` there, one row each."""
+        times = [float(t) for t in times]
+        vector = self.real_vector(names)
+        out = np.empty((len(times), len(names)))
+        for k, t in enumerate(times):
+            self.step_to(t)
+            out[k] = vector.read()
+        return out
+
+    # ---- Model Exchange --------------------------------------------------------------
+
+    def continuous_states(self) -> np.ndarray:
+        """The state vector (Model Exchange)."""
+        return self._me_vector("reading states", self._fmu.getContinuousStates)
+
+    def set_continuous_states(self, x: Sequence[float]) -> None:
+        """Set the state vector (Model Exchange)."""
+        from ctypes import POINTER
+
+        from fmpy.fmi2 import fmi2Real
+
+        x = np.ascontiguousarray(x, dtype=float)
+        if x.size:
+            self._call("setting states", self._fmu.setContinuousStates,
+                       x.ctypes.data_as(POINTER(fmi2Real)), x.size)
+
+    def derivatives(self) -> np.ndarray:
+        """The state derivatives at the current states, inputs and time (Model Exchange)."""
+        return self._me_vector("evaluating derivatives", self._fmu.getDerivatives)
+
+    def state_nominals(self) -> np.ndarray:
+        """Nominal values of the states (Model Exchange)."""
+        return self._me_vector("reading nominals", self._fmu.getNominalsOfContinuousStates)
+
+    def set_time(self, t: float) -> None:
+        """Set the time of a Model Exchange instance."""
+        self._call("setting time", self._fmu.setTime, float(t))
+        self.time = float(t)
+
+    def directional_derivative(self, unknowns: Sequence[str], knowns: Sequence[str],
+                               seed: Sequence[float]) -> np.ndarray:
+        """``fmi2GetDirectionalDerivative`` of `unknowns` along `seed` over `knowns`."""
+        unknown_vr = [self.info(n).value_reference for n in unknowns]
+        known_vr = [self.info(n).value_reference for n in knowns]
+        return np.array(self._call("directional derivative", self._fmu.getDirectionalDerivative,
+                                   unknown_vr, known_vr, list(seed)), dtype=float)
+
+    # ---- internals ---------------------------------------------------------------------
+
+    def error(self, exc: Exception, what: str) -> FMUError:
+        """The :class:`FMUError` of a failed FMI call (time, function, log)."""
+        return _fmu_error(exc, self.time, self.log, what)
+
+    def _call(self, what, function, *args, **kwargs):
+        try:
+            return function(*args, **kwargs)
+        except Exception as exc:
+            raise self.error(exc, f" ({what})") from exc
+
+    def _settable(self, name):
+        info = self.info(name)
+        if not info.settable_before_initialization:
+            raise ConfigurationError(
+                f"variable {name!r} ({info.causality}, {info.variability}"
+                f"{', ' + info.initial if info.initial else ''}) has no settable start value",
+                name=name)
+        return info
+
+    def _set_typed(self, info, value, what):
+        setter = {"Real": self._fmu.setReal, "Integer": self._fmu.setInteger,
+                  "Enumeration": self._fmu.setInteger, "Boolean": self._fmu.setBoolean,
+                  "String": self._fmu.setString}[info.type]
+        self._call(what, setter, [info.value_reference], [value])
+
+    def _me_vector(self, what, function):
+        from ctypes import POINTER
+
+        from fmpy.fmi2 import fmi2Real
+
+        n = len(self.model_description.derivatives)
+        out = np.zeros(n)
+        if n:
+            self._call(what, function, out.ctypes.data_as(POINTER(fmi2Real)), n)
+        return out
+
+    def _event_iteration(self):
+        for _ in range(_MAX_EVENT_ITERATIONS):
+            if not self._call("event iteration", self._fmu.newDiscreteStates)[0]:
+                return
+
+    def __repr__(self):
+        return f"<Plant {self.model_name} ({self.interface}) t={self.time:g} s>"
+
+
+def _variable_info(v):
+    unit = getattr(v, "unit", None)
+    if unit is None and getattr(v, "declaredType", None) is not None:
+        unit = getattr(v.declaredType, "unit", None)
+    return VariableInfo(name=v.name, type=v.type, causality=v.causality,
+                        variability=v.variability, initial=v.initial, unit=unit,
+                        description=v.description, start=v.start,
+                        nominal=getattr(v, "nominal", None), value_reference=v.valueReference)
