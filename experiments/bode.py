@@ -17,10 +17,12 @@ from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-import common  # noqa: E402
-from common import analysis  # noqa: E402
-from servolab.plotting import save_figure  # noqa: E402
+from servolab import analysis, examples
+from servolab.plotting import pyplot, save_figure
+from servolab.tables import print_table, write_csv
+
+MANIFEST = Path(__file__).resolve().parents[1] / "fmus" / "manifest.toml"
+MEASURED, COMMAND = "phi_l", "u"
 
 HEADER = ["sample_period_s", "delay_s", "frequency_hz", "below_nyquist_over_3",
           "cl_mag_db_cosim", "cl_mag_db_pred", "cl_phase_deg_cosim", "cl_phase_deg_pred",
@@ -42,20 +44,20 @@ def run(out_dir, show=False, fmu=None, sample_periods=(1e-3, 2.5e-3), delay_frac
     with the largest closed-loop / loop-gain deviations below Nyquist/3."""
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
-    fmu = common.voltage_drive_fmu(fmu)
-    plant = common.plant(fmu)
-    plt = common.pyplot(show)
+    fmu = examples.plant_fmu("VoltageDrive", MANIFEST, fmu)
+    plant = analysis.linearize(fmu, [COMMAND], [MEASURED])
+    plt = pyplot(show)
 
     fig, axes = plt.subplots(2, 2, figsize=(12, 8), sharex=True)
     rows, per = [], {}
     for j, Ts in enumerate(sample_periods):
         Ts = float(Ts)
         delay = delay_fraction * Ts
-        ctrl = common.controller(Ts)
+        ctrl = examples.position_controller(Ts)
         pred = analysis.predict_loop(plant, ctrl, Ts, delay)
         f = frequencies(Ts, n_frequencies, f_min)
         meas = analysis.measure_frequency_response(
-            fmu, ctrl, f, measured=common.MEASURED, command=common.COMMAND, delay=delay,
+            fmu, ctrl, f, measured=MEASURED, command=COMMAND, delay=delay,
             periods=periods, settle_time=settle_time, reference_amplitude=0.01,
             injection_amplitude=0.5)
         cl_m, cl_p, _ = analysis.evaluate_frequency_response(pred.closed_loop[0, 0], f)
@@ -107,10 +109,10 @@ def run(out_dir, show=False, fmu=None, sample_periods=(1e-3, 2.5e-3), delay_frac
     axes[0, 0].legend(fontsize=7)
     fig.suptitle("PD position loop on VoltageDrive: co-simulated Bode points vs prediction")
     save_figure(fig, out_dir / "bode.png", show)
-    common.write_csv(out_dir / "bode.csv", HEADER, rows)
+    write_csv(out_dir / "bode.csv", HEADER, rows)
     summary = [[Ts * 1e3, v["max_db"], v["max_deg"], v["max_db_all"], v["max_deg_all"],
                 v["phase_margin"]] for Ts, v in per.items()]
-    common.print_table(["Ts_ms", "max_dB(<fN/3)", "max_deg(<fN/3)", "max_dB(all)",
+    print_table(["Ts_ms", "max_dB(<fN/3)", "max_deg(<fN/3)", "max_dB(all)",
                         "max_deg(all)", "PM_deg"], summary)
     return {"max_db": max(v["max_db"] for v in per.values()),
             "max_deg": max(v["max_deg"] for v in per.values()), "per_period": per}

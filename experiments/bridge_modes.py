@@ -23,9 +23,11 @@ from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-import pwm_common as pc  # noqa: E402
-from servolab.plotting import save_figure  # noqa: E402
+from servolab import Plant, examples
+from servolab.plotting import pyplot, save_figure
+from servolab.tables import print_table, write_csv
+
+MANIFEST = Path(__file__).resolve().parents[1] / "fmus" / "manifest.toml"
 
 R, KT, IM, RATIO, IL, B, RON = 1.9, 13.4e-3, 5.8e-7, 66.0, 2e-3, 1e-2, 1e-3
 NAMES = ["i", "w_m", "w_l", "v_arm", "i_dc"]
@@ -40,7 +42,7 @@ def time_constants():
 
 def spin_down(fmu, gates, t_switch, t_end, n=600):
     """Forward until t_switch, then `gates`; returns (t, y[:, NAMES])."""
-    with pc.Drive(fmu, dict(gates=1)) as d:
+    with Plant.open(fmu, dict(gates=1)) as d:
         pre = np.linspace(0, t_switch, 201)[1:]
         y_pre = d.sample(pre, NAMES)
         d.set("gates", gates)
@@ -67,8 +69,8 @@ def run(out_dir, show=False, fmu=None, quick=False):
     armature current at the end of the coast}``."""
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
-    fmu = pc.fmu_path("GateDrive", fmu)
-    plt = pc.pyplot(show)
+    fmu = examples.plant_fmu("GateDrive", MANIFEST, fmu)
+    plt = pyplot(show)
     t_sw = 0.08 if quick else 0.15
     t_end = t_sw + (0.1 if quick else 1.2)
     tc = time_constants()
@@ -81,7 +83,7 @@ def run(out_dir, show=False, fmu=None, quick=False):
     rows = []
     for g, (t, y) in runs.items():
         rows += [[g, float(tt)] + [float(v) for v in yy] for tt, yy in zip(t, y)]
-    pc.write_csv(out_dir / "bridge_modes.csv", ["gates_after_switch", "time_s"] + NAMES, rows)
+    write_csv(out_dir / "bridge_modes.csv", ["gates_after_switch", "time_s"] + NAMES, rows)
 
     fig, axes = plt.subplots(2, 2, figsize=(12, 8.5))
     (ax_w, ax_i), (ax_iz, ax_e) = axes
@@ -124,7 +126,7 @@ def run(out_dir, show=False, fmu=None, quick=False):
         ax.grid(True, which="both", alpha=0.3)
     save_figure(fig, out_dir / "bridge_modes.png", show)
     coast_i = float(runs[3][1][-1, 0])
-    pc.print_table(["mode", "1/e decay measured [s]", "analytic [s]", "rel. diff"],
+    print_table(["mode", "1/e decay measured [s]", "analytic [s]", "rel. diff"],
                    [[MODES[g], m, a, m / a - 1] for g, (m, a) in decay.items()])
     print(f"armature current at the end of the coast: {coast_i:.3g} A")
     return {"decay": decay, "coast_current_end": coast_i}

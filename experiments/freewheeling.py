@@ -27,9 +27,11 @@ from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-import pwm_common as pc  # noqa: E402
-from servolab.plotting import save_figure  # noqa: E402
+from servolab import Plant, examples
+from servolab.plotting import pyplot, save_figure
+from servolab.tables import print_table, write_csv
+
+MANIFEST = Path(__file__).resolve().parents[1] / "fmus" / "manifest.toml"
 
 VDC, VKNEE, R, L = 12.0, 0.7, 1.9, 65e-6
 T_OFF = 5e-4                      # forward for ~15 L/R
@@ -42,7 +44,7 @@ def switch_off(fmu, freewheeling, Goff=1e-6, after=(), before=60e-6, n_before=61
     """Sample a forward -> coast switch-off at T_OFF; returns (t, y[:, NAMES], i0)."""
     params = dict(Il=1e9, gates=1, freewheeling=freewheeling, Goff=Goff, Vdc=VDC, Vknee=VKNEE,
                   R=R, L=L)
-    with pc.Drive(fmu, params) as d:
+    with Plant.open(fmu, params) as d:
         pre = np.linspace(T_OFF - before, T_OFF, n_before)
         y_pre = d.sample(pre, NAMES)
         i0 = float(y_pre[-1, 0])
@@ -61,8 +63,8 @@ def run(out_dir, show=False, fmu=None, quick=False):
     while the diodes conduct, "i_end": current at the end of the coast with diodes}``."""
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
-    fmu = pc.fmu_path("GateDrive", fmu)
-    plt = pc.pyplot(show)
+    fmu = examples.plant_fmu("GateDrive", MANIFEST, fmu)
+    plt = pyplot(show)
     span = 60e-6 if quick else 200e-6
     after = _post_grid(span)
 
@@ -78,7 +80,7 @@ def run(out_dir, show=False, fmu=None, quick=False):
             zero = t[post][np.abs(y[post, 0]) < 1e-9 * i0]
             peaks.append([fw, Goff, i0, peak, expected, peak / expected - 1,
                           float(zero[0] - T_OFF) if len(zero) else float("nan")])
-    pc.write_csv(out_dir / "freewheeling_peaks.csv", PEAK_HEADER, peaks)
+    write_csv(out_dir / "freewheeling_peaks.csv", PEAK_HEADER, peaks)
 
     t_fw, y_fw, i0 = runs[True]
     conducting = (t_fw > T_OFF) & (y_fw[:, 0] > 1e-6)
@@ -88,7 +90,7 @@ def run(out_dir, show=False, fmu=None, quick=False):
     for fw in (True, False):
         t, y, _ = runs[fw]
         rows += [[int(fw), float(tt)] + [float(v) for v in yy] for tt, yy in zip(t, y)]
-    pc.write_csv(out_dir / "freewheeling.csv", ["freewheeling", "time_s"] + NAMES, rows)
+    write_csv(out_dir / "freewheeling.csv", ["freewheeling", "time_s"] + NAMES, rows)
 
     fig, axes = plt.subplots(2, 2, figsize=(12, 8.5))
     (ax_i, ax_v), (ax_log, ax_pk) = axes
@@ -135,7 +137,7 @@ def run(out_dir, show=False, fmu=None, quick=False):
     for ax in axes.flat:
         ax.grid(True, which="both", alpha=0.3)
     save_figure(fig, out_dir / "freewheeling.png", show)
-    pc.print_table(PEAK_HEADER, peaks)
+    print_table(PEAK_HEADER, peaks)
     print(f"clamp error while the diodes conduct: {clamp_error:.3g} V; current at the end of "
           f"the coast: {i_end:.3g} A")
     return {"peaks": peaks, "clamp_error": clamp_error, "i_end": i_end}

@@ -24,9 +24,12 @@ from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-import pwm_common as pc  # noqa: E402
-from servolab.plotting import save_figure  # noqa: E402
+from servolab import Plant, examples
+from servolab.analysis import ripple
+from servolab.plotting import pyplot, save_figure
+from servolab.tables import print_table, write_csv
+
+MANIFEST = Path(__file__).resolve().parents[1] / "fmus" / "manifest.toml"
 
 VDC, R, RON, L0, M = 12.0, 1.9, 1e-3, 65e-6, 0.5
 CONFIGS = ((1, 1, "bipolar, sawtooth"), (1, 2, "bipolar, triangle"),
@@ -41,13 +44,13 @@ def measure_ripple(fmu, m, pwm_mode, carrier, f, L, n=200, R=R, Ron=RON, Vdc=VDC
                    tolerance=1e-8, periods=1):
     """(ripple, t, i, v_arm) at the locked-rotor periodic steady state."""
     T = 1.0 / f
-    k0 = pc.steady_periods(L, R + 2 * Ron, T)
+    k0 = ripple.steady_periods(L, R + 2 * Ron, T)
     params = dict(Il=1e9, m=m, pwm_mode=pwm_mode, carrier=carrier, f_pwm=f, L=L, R=R,
                   Ron=Ron, Vdc=Vdc)
-    with pc.Drive(fmu, params, tolerance=tolerance) as d:
+    with Plant.open(fmu, params, tolerance=tolerance) as d:
         d.step_to(k0 * T)                       # one step across the whole transient
-        ed = pc.edges(m, pwm_mode, carrier, T)
-        times = np.concatenate([pc.period_grid((k0 + j) * T, T, n, ed) for j in range(periods)])
+        ed = ripple.edges(m, pwm_mode, carrier, T)
+        times = np.concatenate([ripple.period_grid((k0 + j) * T, T, n, ed) for j in range(periods)])
         y = d.sample(times, ["i", "v_arm"])
     last = times > (k0 + periods - 1) * T       # ripple of the last period
     i = y[last, 0]
@@ -58,8 +61,8 @@ def run(out_dir, show=False, fmu=None, quick=False):
     """Run the study; returns ``{"rows": rows, "max_rel_error": worst error vs the exact form}``."""
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
-    fmu = pc.fmu_path("PWMDrive", fmu)
-    plt = pc.pyplot(show)
+    fmu = examples.plant_fmu("PWMDrive", MANIFEST, fmu)
+    plt = pyplot(show)
     freqs = (5e3, 20e3) if quick else FREQS
     inds = (65e-6, 650e-6) if quick else INDUCTANCES
     configs = CONFIGS[::3] if quick else CONFIGS
@@ -75,10 +78,10 @@ def run(out_dir, show=False, fmu=None, quick=False):
             rows.append(["L", mode, car, M, 20e3, L, meas])
     for r in rows:
         _, mode, car, m, f, L, meas = r
-        lin = pc.ripple_linear(m, mode, car, VDC, L, f)
-        ex = pc.ripple_exact(m, mode, car, VDC, L, f, Rt)
+        lin = ripple.ripple_linear(m, mode, car, VDC, L, f)
+        ex = ripple.ripple_exact(m, mode, car, VDC, L, f, Rt)
         r += [lin, ex, meas / ex - 1, meas / lin - 1]
-    pc.write_csv(out_dir / "pwm_ripple.csv", HEADER, rows)
+    write_csv(out_dir / "pwm_ripple.csv", HEADER, rows)
     worst = max(abs(r[9]) for r in rows)
 
     # Fig 2.3.4: unipolar sawtooth, m = 0.5, T_e >> T_pwm and T_e << T_pwm
@@ -98,11 +101,11 @@ def run(out_dir, show=False, fmu=None, quick=False):
         for ax, key, grid, x_of in ((ax_f, "f_pwm", fgrid, 4), (ax_l, "L", lgrid, 5)):
             pts = [r for r in sel if r[0] == key]
             if key == "f_pwm":
-                ex = [pc.ripple_exact(M, mode, car, VDC, L0, g, Rt) for g in grid]
-                li = [pc.ripple_linear(M, mode, car, VDC, L0, g) for g in grid]
+                ex = [ripple.ripple_exact(M, mode, car, VDC, L0, g, Rt) for g in grid]
+                li = [ripple.ripple_linear(M, mode, car, VDC, L0, g) for g in grid]
             else:
-                ex = [pc.ripple_exact(M, mode, car, VDC, g, 20e3, Rt) for g in grid]
-                li = [pc.ripple_linear(M, mode, car, VDC, g, 20e3) for g in grid]
+                ex = [ripple.ripple_exact(M, mode, car, VDC, g, 20e3, Rt) for g in grid]
+                li = [ripple.ripple_linear(M, mode, car, VDC, g, 20e3) for g in grid]
             scale = 1e-3 if key == "f_pwm" else 1e6
             ax.plot(grid * scale, ex, "-", color=c, lw=1.2, label=f"{label}: exact RL")
             ax.plot(grid * scale, li, "--", color=c, lw=0.9, label=f"{label}: linear (notes)")
@@ -142,9 +145,9 @@ def run(out_dir, show=False, fmu=None, quick=False):
         for name, arr in (("time_s", t), ("i_A", i), ("v_arm_V", v)):
             header.append(f"{tag}_{name}")
             cols.append(np.concatenate([arr, np.full(n - len(arr), np.nan)]))
-    pc.write_csv(out_dir / "pwm_ripple_traces.csv", header,
+    write_csv(out_dir / "pwm_ripple_traces.csv", header,
                  [[float(c[k]) for c in cols] for k in range(n)])
-    pc.print_table(["sweep", "mode", "carrier", "f", "L", "meas", "linear", "exact", "err"],
+    print_table(["sweep", "mode", "carrier", "f", "L", "meas", "linear", "exact", "err"],
                    [[r[0], r[1], r[2], r[4], r[5], r[6], r[7], r[8], r[9]] for r in rows])
     print(f"worst relative error vs the exact RL form: {worst:.3g}")
     return {"rows": rows, "max_rel_error": worst}

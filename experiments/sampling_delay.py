@@ -18,12 +18,13 @@ from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-import common  # noqa: E402
-from common import analysis  # noqa: E402
+import servolab
+from servolab import analysis, examples
+from servolab.plotting import pyplot, save_figure
+from servolab.tables import print_table, write_csv
 
-from servolab.sim import cosim  # noqa: E402
-from servolab.plotting import save_figure  # noqa: E402
+MANIFEST = Path(__file__).resolve().parents[1] / "fmus" / "manifest.toml"
+MEASURED, COMMAND = "phi_l", "u"
 
 SAMPLE_PERIODS = np.array([0.25, 0.5, 1.0, 1.5, 2.0, 2.5, 3.0, 3.5, 4.0]) * 1e-3
 DELAY_FRACTIONS = (0.0, 0.5, 1.0)
@@ -35,7 +36,7 @@ HEADER = ["sample_period_s", "delay_fraction", "delay_s", "stable_pred", "stable
 
 
 def _max_pole(plant, Ts, frac):
-    return float(np.max(np.abs(analysis.predict_loop(plant, common.controller(Ts), Ts,
+    return float(np.max(np.abs(analysis.predict_loop(plant, examples.position_controller(Ts), Ts,
                                                      frac * Ts).poles)))
 
 
@@ -60,7 +61,7 @@ def measured_phase_margin(fmu, Ts, delay, f_c, settle_time):
     f = f_c * np.array([0.7, 0.85, 1.0, 1.18, 1.4])
     f = f[f < 0.45 / Ts]
     meas = analysis.measure_frequency_response(
-        fmu, common.controller(Ts), f, measured=common.MEASURED, command=common.COMMAND,
+        fmu, examples.position_controller(Ts), f, measured=MEASURED, command=COMMAND,
         mode="loop_gain", delay=delay, settle_time=settle_time, injection_amplitude=0.5)
     mag_db = 20 * np.log10(meas.loop_gain_mag)
     ph = np.unwrap(np.radians(meas.loop_gain_phase))
@@ -87,24 +88,24 @@ def run(out_dir, show=False, fmu=None, sample_periods=SAMPLE_PERIODS,
     "max_error_pct": worst sample difference over the stable runs}``."""
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
-    fmu = common.voltage_drive_fmu(fmu)
-    plant = common.plant(fmu)
-    plt = common.pyplot(show)
+    fmu = examples.plant_fmu("VoltageDrive", MANIFEST, fmu)
+    plant = analysis.linearize(fmu, [COMMAND], [MEASURED])
+    plt = pyplot(show)
     sample_periods = np.asarray(sample_periods, dtype=float)
 
     rows, worst = [], 0.0
     for frac in delay_fractions:
         for Ts in sample_periods:
             delay = frac * Ts
-            ctrl = common.controller(Ts, setpoint=step)
+            ctrl = examples.position_controller(Ts, setpoint=step)
             pred = analysis.predict_loop(plant, ctrl, Ts, delay)
             rho = float(np.max(np.abs(pred.poles)))
             gm, pm, wpc, wgc = pred.margins()
-            res = cosim.cosimulate(fmu, ctrl, stop_time=stop_time, delay=delay,
+            res = servolab.cosimulate(fmu, ctrl, stop_time=stop_time, delay=delay,
                                    output_interval=Ts / 10)
             s, tr = res.samples, res.trace
             t, y_pred, _ = analysis.predict_step(pred, len(s), step)
-            y = s[common.MEASURED]
+            y = s[MEASURED]
             scale = max(abs(step), float(np.max(np.abs(y_pred))))
             err = float(np.max(np.abs(y - y_pred)) / scale * 100)
             stable_c = not _diverging(s["time"], y - step)
@@ -112,7 +113,7 @@ def run(out_dir, show=False, fmu=None, sample_periods=SAMPLE_PERIODS,
                 worst = max(worst, err)
             m_p = analysis.step_metrics(t, y_pred, reference=step, final_value=step)
             m_c = analysis.step_metrics(s["time"], y, reference=step, final_value=step)
-            m_t = analysis.step_metrics(tr["time"], tr[common.MEASURED], reference=step,
+            m_t = analysis.step_metrics(tr["time"], tr[MEASURED], reference=step,
                                         final_value=step)
             pm_c = math.nan
             if measure_margin and pred.stable and stable_c and np.isfinite(wgc):
@@ -178,14 +179,14 @@ def run(out_dir, show=False, fmu=None, sample_periods=SAMPLE_PERIODS,
         ax.grid(True, alpha=0.3)
     handles, labels = axes[0].get_legend_handles_labels()
     fig.legend(handles, labels, loc="center right", fontsize=8)
-    fig.suptitle(f"PD position loop on VoltageDrive (kp = {common.KP:g} V/rad, "
-                 f"kd = {common.KD:g} V s/rad, Tf = {common.TF * 1e3:g} ms)\n"
+    fig.suptitle(f"PD position loop on VoltageDrive (kp = {examples.KP:g} V/rad, "
+                 f"kd = {examples.KD:g} V s/rad, Tf = {examples.TF * 1e3:g} ms)\n"
                  f"overshoot, settling time and phase margin vs sampling and computation delay")
     save_figure(fig, out_dir / "sampling_delay.png", show, rect=(0, 0, 0.72, 1))
-    common.write_csv(out_dir / "sampling_delay.csv", HEADER, rows)
+    write_csv(out_dir / "sampling_delay.csv", HEADER, rows)
     short = ["Ts_ms", "delay/Ts", "stable(p/c)", "OS%_pred", "OS%_cosim", "ts_ms_pred",
              "ts_ms_cosim", "PM_pred", "PM_cosim", "diff%"]
-    common.print_table(short, [[r[0] * 1e3, r[1], f"{r[3]}/{r[4]}", r[6], r[7], r[9] * 1e3,
+    print_table(short, [[r[0] * 1e3, r[1], f"{r[3]}/{r[4]}", r[6], r[7], r[9] * 1e3,
                                 r[10] * 1e3, r[12], r[13], r[15]] for r in rows])
     for frac, b in boundary.items():
         print(f"delay = {frac:g} Ts: " + (f"unstable for Ts > {b * 1e3:.3f} ms" if b else

@@ -28,12 +28,14 @@ from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-import pwm_common as pc  # noqa: E402
+import servolab
+from servolab import Plant, examples
+from servolab.analysis import ripple
+from servolab.control import PI
+from servolab.plotting import pyplot, save_figure
+from servolab.tables import print_table, write_csv
 
-from servolab.sim import cosim  # noqa: E402
-from servolab.control import PI  # noqa: E402
-from servolab.plotting import save_figure  # noqa: E402
+MANIFEST = Path(__file__).resolve().parents[1] / "fmus" / "manifest.toml"
 
 TS, KP, KI = 1e-3, 0.3, 27.0          # PI on w_l [1/(rad/s)], [1/rad]; ~60 Hz bandwidth
 F_PWM = 20e3
@@ -63,7 +65,7 @@ def window_means(trace, name, Ts, stop):
 def period_mean(drive, t0, T, n=200, names=("i", "w_l"), extra=()):
     """Period means of `names` over [t0, t0 + T] (trapezoid on n points plus the edges)."""
     drive.step_to(t0)
-    t = np.concatenate([[t0], pc.period_grid(t0, T, n, extra)])
+    t = np.concatenate([[t0], ripple.period_grid(t0, T, n, extra)])
     y = np.vstack([drive.get(list(names)), drive.sample(t[1:], list(names))])
     return np.trapezoid(y, t, axis=0) / T
 
@@ -72,8 +74,8 @@ def voltage_step(pwm_fmu, avg_fmu, times, m=0.6, tau_ext=-1.0):
     params = dict(m=m, tau_ext=tau_ext, f_pwm=F_PWM)
     T = 1 / F_PWM
     rows = []
-    with pc.Drive(pwm_fmu, params) as sw, pc.Drive(avg_fmu, params) as av:
-        ed = pc.edges(m, 1, 1, T)
+    with Plant.open(pwm_fmu, params) as sw, Plant.open(avg_fmu, params) as av:
+        ed = ripple.edges(m, 1, 1, T)
         for t0 in times:
             a = period_mean(sw, t0, T, extra=ed)
             b = period_mean(av, t0, T, n=20)
@@ -85,16 +87,16 @@ def run(out_dir, show=False, fmu=None, avg_fmu=None, quick=False):
     """Run both studies; returns ``{"loop": {...differences...}, "step": rows}``."""
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
-    pwm_fmu = pc.fmu_path("PWMDrive", fmu)
-    avg_fmu = pc.fmu_path("AveragedDrive", avg_fmu)
-    plt = pc.pyplot(show)
+    pwm_fmu = examples.plant_fmu("PWMDrive", MANIFEST, fmu)
+    avg_fmu = examples.plant_fmu("AveragedDrive", MANIFEST, avg_fmu)
+    plt = pyplot(show)
     stop = 0.06 if quick else 0.3
     oi = 1 / F_PWM / 10
 
     runs = {}
     for key, path, carrier in (("sawtooth", pwm_fmu, 1), ("triangle", pwm_fmu, 2),
                                ("averaged", avg_fmu, 1)):
-        runs[key] = cosim.cosimulate(path, controller(), stop_time=stop, output_interval=oi,
+        runs[key] = servolab.cosimulate(path, controller(), stop_time=stop, output_interval=oi,
                                      start_values={"f_pwm": F_PWM, "carrier": carrier})
     av = runs["averaged"]
     w_ref = np.max(np.abs(av.samples["w_l"]))
@@ -115,11 +117,11 @@ def run(out_dir, show=False, fmu=None, avg_fmu=None, quick=False):
     rows = [[float(s0["time"][j]), setpoint(float(s0["time"][j]))]
             + [float(runs[k].samples[n][j]) for k in runs for n in ("w_l", "i", "m")]
             for j in range(len(s0))]
-    pc.write_csv(out_dir / "switched_vs_averaged.csv", header, rows)
+    write_csv(out_dir / "switched_vs_averaged.csv", header, rows)
 
     step_times = (0.02, 0.05) if quick else (0.02, 0.05, 0.1, 0.2, 0.3)
     step = voltage_step(pwm_fmu, avg_fmu, step_times)
-    pc.write_csv(out_dir / "switched_vs_averaged_step.csv", STEP_HEADER, step)
+    write_csv(out_dir / "switched_vs_averaged_step.csv", STEP_HEADER, step)
 
     fig, axes = plt.subplots(3, 1, figsize=(11, 11), sharex=False)
     ax_w, ax_i, ax_z = axes
@@ -162,11 +164,11 @@ def run(out_dir, show=False, fmu=None, avg_fmu=None, quick=False):
         ax.grid(True, alpha=0.3)
     axes[1].set_xlabel("time [ms]")
     save_figure(fig, out_dir / "switched_vs_averaged.png", show)
-    pc.print_table(["carrier", "w_l max diff %", "m max diff", "i sample max diff %",
+    print_table(["carrier", "w_l max diff %", "m max diff", "i sample max diff %",
                     "i 1 ms mean max diff %"],
                    [[k, v["w_l_max_diff_pct"], v["m_max_diff"], v["i_sample_max_diff_pct"],
                      v["i_window_mean_max_diff_pct"]] for k, v in loop.items()])
-    pc.print_table(STEP_HEADER, step)
+    print_table(STEP_HEADER, step)
     return {"loop": loop, "step": step}
 
 

@@ -1,10 +1,12 @@
 """Shared fixtures of the servolab test suite.
 
 * ``fmu``: builds each FMU once per session (cache keyed by model name).
-* ``fmu_slave``: a manual fmpy ``FMU2Slave`` for Co-Simulation step loops.
+* ``plant``: a new :class:`servolab.Plant` (instantiated, not initialized) for
+  explicit Co-Simulation step loops.
 * ``tube``: ``tube_check`` (rel = 0.002, as in MSL regression tests) that asserts
   with the TubeResult in the message and records the worst
   ``max_relative_error`` per model, printed in the terminal summary.
+* ``experiment``: loads ``experiments/<name>.py`` as a module.
 * ``reference``: reads the rumoca reference traces in ``tests/reference/``.
 
 Expected values never come from the code under test: closed forms written
@@ -13,25 +15,24 @@ in the tests, or the traces rumoca 0.10.2's own simulator wrote (see
 """
 
 import csv
-import os
-import sys
+import importlib.util
 from pathlib import Path
 
 import numpy as np
 import pytest
 
-# Test this checkout's servolab, also in subprocesses, whatever else is installed.
-_PYTHON_DIR = str(Path(__file__).resolve().parents[1] / "python")
-sys.path.insert(0, _PYTHON_DIR)
-os.environ["PYTHONPATH"] = os.pathsep.join(p for p in (_PYTHON_DIR, os.environ.get("PYTHONPATH")) if p)
-import servolab  # noqa: E402,F401
-
+import servolab
 from servolab.tube import tube_check
 
 TESTS_DIR = Path(__file__).resolve().parent
+# the tests (and their subprocesses) must run this checkout's servolab: `pip install -e .`
+if Path(servolab.__file__).resolve().parents[2] != TESTS_DIR.parent:
+    raise pytest.UsageError(f"servolab is imported from {servolab.__file__}, not from this checkout "
+                            f"{TESTS_DIR.parent}: run `python3 -m pip install -e .[test]` here")
 MODELS_DIR = TESTS_DIR / "models"
 REFERENCE_DIR = TESTS_DIR / "reference"
 LIBRARY_DIR = TESTS_DIR.parent / "modelica" / "ServoLab"
+EXPERIMENTS_DIR = TESTS_DIR.parent / "experiments"
 
 TUBE_REL = 0.002
 
@@ -61,36 +62,30 @@ def fmu(tmp_path_factory):
     return get
 
 
-@pytest.fixture(scope="session")
-def fmu_slave(fmu, tmp_path_factory):
-    """fmu_slave(model) -> a new, instantiated FMU2Slave of `model` (extracted once)."""
-    import fmpy
-    from fmpy.fmi2 import FMU2Slave
-
-    extracted = {}
-    slaves = []
+@pytest.fixture
+def plant(fmu):
+    """plant(model) -> a new, instantiated :class:`servolab.Plant` of `model`, freed after the test."""
+    plants = []
 
     def make(model):
-        if model not in extracted:
-            path = fmu(model)
-            unzip = tmp_path_factory.mktemp("unzip_" + model.replace(".", "_"))
-            fmpy.extract(str(path), str(unzip))
-            extracted[model] = (fmpy.read_model_description(str(path)), str(unzip))
-        md, unzip = extracted[model]
-        slave = FMU2Slave(guid=md.guid, unzipDirectory=unzip,
-                          modelIdentifier=md.coSimulation.modelIdentifier,
-                          instanceName=f"{model}_{len(slaves)}")
-        slave.instantiate()
-        slave.vr = {v.name: v.valueReference for v in md.modelVariables}
-        slaves.append(slave)
-        return slave
+        plants.append(servolab.Plant(fmu(model), instance_name=f"{model}_{len(plants)}"))
+        return plants[-1]
 
     yield make
-    for s in slaves:
-        try:
-            s.freeInstance()
-        except Exception:
-            pass
+    for p in plants:
+        p.free()
+
+
+@pytest.fixture(scope="session")
+def experiment():
+    """experiment(name) -> the module experiments/<name>.py, loaded from its file."""
+    def load(name):
+        spec = importlib.util.spec_from_file_location(f"experiment_{name}", EXPERIMENTS_DIR / f"{name}.py")
+        module = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(module)
+        return module
+
+    return load
 
 
 def _tube_assert(model, what, t_ref, y_ref, t, y, rel=TUBE_REL, kind="other"):

@@ -18,9 +18,18 @@ that only co-simulates (a sweep worker) starts fast.
 
 from importlib import import_module
 
-from .errors import (AnalysisError, ConfigurationError, ControllerError, CosimulationError,
-                     FMUError, ModelError, ServoLabError, StructureError, ToolchainError,
-                     UnsupportedError)
+from .errors import (
+    AnalysisError,
+    ConfigurationError,
+    ControllerError,
+    CosimulationError,
+    FMUError,
+    ModelError,
+    ServoLabError,
+    StructureError,
+    ToolchainError,
+    UnsupportedError,
+)
 from .sim import CosimResult, Plant, cosimulate
 
 __version__ = "0.1.0"

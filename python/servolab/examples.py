@@ -1,16 +1,91 @@
-"""Examples, written as functions so the tests run them."""
+"""Examples, written as functions so the tests run them, and the set-up the
+experiments share: the manifest's FMUs and the joint position controller.
 
+The position controller (joint angle ``phi_l`` -> armature voltage ``u`` of
+``VoltageDrive``): kp = 350 V/rad, kd = 1.6 V·s/rad, derivative filter
+Tf = 0.2 ms (PID: ki = 3500 V/(rad·s)); about 30 ms settling and 5 % overshoot
+at 1 kHz, phase margin 58 deg.  Without saturation a 0.02 rad step keeps the
+loop linear (7 V at the first sample), so the python-control prediction is
+exact.
+"""
+
+from __future__ import annotations
+
+import os
 from pathlib import Path
 
 import numpy as np
 
 from .plotting import pyplot, save_figure
+from .sim.plant import Plant
 
-__all__ = ["voltage_drive_step"]
+__all__ = ["KP", "KD", "KI", "TF", "plant_fmu", "position_controller", "voltage_drive_step"]
+
+#: Position-loop gains: kp [V/rad], kd [V·s/rad], ki [V/(rad·s)], derivative filter Tf [s].
+KP, KD, KI, TF = 350.0, 1.6, 3500.0, 2e-4
 
 
-def voltage_drive_step(fmu, out_dir, u=12.0, stop_time=0.1, step=1e-4, show=False):
-    """Open-loop voltage step on the VoltageDrive FMU, co-simulated with fmpy.
+def plant_fmu(name: str, manifest: str | os.PathLike | None = None,
+              fmu: str | os.PathLike | None = None) -> Path:
+    """The FMU of a plant of the manifest (built if its inputs changed), or `fmu` if given.
+
+    Parameters
+    ----------
+    name : str
+        The FMU's name without ``.fmu`` (``"VoltageDrive"``).
+    manifest : str or pathlib.Path, optional
+        ``fmus/manifest.toml``; found from the working directory if omitted.
+    fmu : str or pathlib.Path, optional
+        An FMU to use instead (returned as it is).
+
+    Returns
+    -------
+    pathlib.Path
+
+    Raises
+    ------
+    servolab.ConfigurationError
+        The manifest lists no such plant.
+    """
+    from .compiler.manifest import build_all
+    from .errors import ConfigurationError
+
+    if fmu is not None:
+        return Path(fmu)
+    for path in build_all(manifest, log=lambda line: None):
+        if path.name == f"{name}.fmu":
+            return path
+    raise ConfigurationError(f"the manifest lists no plant {name!r}", name=name)
+
+
+def position_controller(sample_period: float, setpoint: float = 0.0, kind: str = "PD", **kw):
+    """The PD (or, with ``kind="PID"``, PID) joint position controller of the module docstring.
+
+    Parameters
+    ----------
+    sample_period : float
+        Ts [s].
+    setpoint : float
+        Joint angle reference [rad].
+    kind : {"PD", "PID"}
+    **kw
+        More arguments of :class:`servolab.control.PID`.
+
+    Returns
+    -------
+    servolab.control.PID
+    """
+    from .control import PID
+
+    ki = KI if kind == "PID" else 0.0
+    return PID(KP, ki, KD, sample_period, setpoint=setpoint, measurement="phi_l", command="u",
+               derivative_filter=TF, **kw)
+
+
+def voltage_drive_step(fmu: str | os.PathLike, out_dir: str | os.PathLike, u: float = 12.0,
+                       stop_time: float = 0.1, step: float = 1e-4,
+                       show: bool = False) -> np.ndarray:
+    """Open-loop voltage step on the VoltageDrive FMU, co-simulated step by step.
 
     Parameters
     ----------
@@ -30,16 +105,17 @@ def voltage_drive_step(fmu, out_dir, u=12.0, stop_time=0.1, step=1e-4, show=Fals
     numpy.ndarray
         Structured result array (time, i, w_m, w_l, phi_l, tau_m).
     """
-    import fmpy
+    from .tables import write_csv
 
     plt = pyplot(show)
-
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     names = ["i", "w_m", "w_l", "phi_l", "tau_m"]
-    result = fmpy.simulate_fmu(str(fmu), fmi_type="CoSimulation", stop_time=stop_time, output_interval=step,
-                               start_values={"u": u}, output=names)
-    fmpy.write_csv(str(out_dir / "voltage_drive_step.csv"), result)
+    times = np.arange(int(round(stop_time / step)) + 1) * step
+    with Plant.open(fmu, {"u": u}) as plant:
+        values = np.vstack([plant.get(names), plant.sample(times[1:], names)])
+    result = np.rec.fromarrays([times, *values.T], names=["time", *names])
+    write_csv(out_dir / "voltage_drive_step.csv", result.dtype.names, result.tolist())
 
     fig, (ax_i, ax_w) = plt.subplots(2, 1, sharex=True, figsize=(7, 5))
     t_ms = result["time"] * 1e3

@@ -16,9 +16,9 @@ Expected values never come from servolab.analysis itself:
 
 import math
 
+import control
 import numpy as np
 import pytest
-import control
 
 from servolab import analysis
 
@@ -392,8 +392,8 @@ def test_pid_loop_prediction_minimal_and_matches_cosimulation(fmu):
     (integrator + derivative filter), the predicted loop is stable, and the
     co-simulated samples follow it; expected values from the independent loop
     (closed-form plant, c2d at Ts/2, hand-written PID transfer functions)."""
-    from servolab.sim import cosim
     from servolab.control import PID
+    from servolab.sim import cosim
 
     Ts, frac, ki = 1e-3, 0.5, 7000.0
     pid = PID(KP, ki, KD, Ts, setpoint=STEP, measurement="phi_l", command="u",

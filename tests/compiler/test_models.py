@@ -358,30 +358,20 @@ def test_noevent_indicator_switches_once(fmu):
 # SwitchedRC: time event inside a Co-Simulation step
 # ---------------------------------------------------------------------------
 
-def _rc_cs_loop(fmu_slave, tolerance, step=0.1, stop=0.2, t_on=None):
-    """Manual FMU2Slave loop; returns [(t, v)] at the communication points."""
-    s = fmu_slave("SwitchedRC")
-    s.setupExperiment(tolerance=tolerance, startTime=0.0)
-    if t_on is not None:
-        s.setReal([s.vr["t_on"]], [t_on])
-    s.enterInitializationMode()
-    s.exitInitializationMode()
-    out = [(0.0, s.getReal([s.vr["v"]])[0])]
-    t = 0.0
-    n = round(stop / step)
-    for k in range(n):
-        s.doStep(currentCommunicationPoint=t, communicationStepSize=step)
-        t = (k + 1) * step
-        out.append((t, s.getReal([s.vr["v"]])[0]))
-    s.terminate()
-    return out
+def _rc_cs_loop(plant, tolerance, step=0.1, stop=0.2, t_on=None):
+    """Explicit doStep loop; returns [(t, v)] at the communication points."""
+    rc = plant("SwitchedRC")
+    rc.initialize(None if t_on is None else {"t_on": t_on}, tolerance=tolerance)
+    times = np.arange(round(stop / step) + 1) * step
+    v = np.concatenate([rc.get(["v"]), rc.sample(times[1:], ["v"])[:, 0]])
+    return list(zip(times.tolist(), v.tolist()))
 
 
 def _rc_analytic(t, t_on=0.05, U=5.0, RC=0.02):
     return 0.0 if t < t_on else U * (1.0 - math.exp(-(t - t_on) / RC))
 
 
-def test_switched_rc_event_inside_cs_step(fmu_slave):
+def test_switched_rc_event_inside_cs_step(plant):
     """t_on = 0.05 lies inside the first 0.1 s step.  If the step ignored the
     event (switching at 0 or 0.1), v(0.1) would be 4.97 or 0 instead of 4.5896.
 
@@ -393,7 +383,7 @@ def test_switched_rc_event_inside_cs_step(fmu_slave):
     about 2.5e-7 s, dominated by the integrator, not by the event location).
     """
     U, RC = 5.0, 0.02
-    out = dict(_rc_cs_loop(fmu_slave, tolerance=1e-10))
+    out = dict(_rc_cs_loop(plant, tolerance=1e-10))
     v1, v2 = out[0.1], out[0.2]
     assert v1 == pytest.approx(4.5895753, rel=1e-7)   # documented value
     assert v1 == pytest.approx(_rc_analytic(0.1), rel=1e-6)
@@ -407,7 +397,7 @@ def test_switched_rc_event_inside_cs_step(fmu_slave):
     assert abs(t_sw2 - 0.05) <= 1e-6, t_sw2
 
 
-def test_switched_rc_t_on_parameter_moves_the_switch(fmu_slave, fmu):
+def test_switched_rc_t_on_parameter_moves_the_switch(plant, fmu):
     """t_on = 0.07 set before initialization: the FMU switches at 0.07.
     (rumoca 0.10.2's simulator gets this only half right: with
     params={'t_on': 0.07} it still stops for a time event at the declared
@@ -415,7 +405,7 @@ def test_switched_rc_t_on_parameter_moves_the_switch(fmu_slave, fmu):
     and the first u = 5 is at the next output point 0.071 - although its
     trace of v follows the new t_on to ~2e-6.)"""
     U, RC = 5.0, 0.02
-    out = dict(_rc_cs_loop(fmu_slave, tolerance=1e-10, t_on=0.07))
+    out = dict(_rc_cs_loop(plant, tolerance=1e-10, t_on=0.07))
     assert out[0.1] == pytest.approx(_rc_analytic(0.1, t_on=0.07), rel=1e-6)
     assert out[0.2] == pytest.approx(_rc_analytic(0.2, t_on=0.07), rel=1e-6)
     t_sw = 0.1 + RC * math.log(1.0 - out[0.1] / U)
@@ -433,22 +423,15 @@ def test_switched_rc_t_on_parameter_moves_the_switch(fmu_slave, fmu):
 
 
 @pytest.mark.parametrize("t_on", [0.0, 0.1, 0.2])
-def test_switched_rc_event_on_communication_point(fmu_slave, t_on):
+def test_switched_rc_event_on_communication_point(plant, t_on):
     """A time event at the start, at a communication point or at the stop
     time: u = U holds from time >= t_on on, so the outputs at t = t_on are the
     values after the switch (i = U/R, v continuous)."""
     U, R, RC = 5.0, 1000.0, 0.02
-    s = fmu_slave("SwitchedRC")
-    s.setupExperiment(tolerance=1e-10, startTime=0.0)
-    s.setReal([s.vr["t_on"]], [t_on])
-    s.enterInitializationMode()
-    s.exitInitializationMode()
-    refs = [s.vr["v"], s.vr["i"]]
-    out = [(0.0, *s.getReal(refs))]
-    for k in range(2):
-        s.doStep(currentCommunicationPoint=k * 0.1, communicationStepSize=0.1)
-        out.append(((k + 1) * 0.1, *s.getReal(refs)))
-    s.terminate()
+    rc = plant("SwitchedRC")
+    rc.initialize({"t_on": t_on}, tolerance=1e-10)
+    out = [(0.0, *rc.get(["v", "i"]))]
+    out += [(t, *values) for t, values in zip((0.1, 0.2), rc.sample([0.1, 0.2], ["v", "i"]))]
     for t, v, i in out:
         v_exp = _rc_analytic(t, t_on=t_on, U=U, RC=RC)
         u_exp = U if t >= t_on else 0.0

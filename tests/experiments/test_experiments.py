@@ -3,22 +3,12 @@ PNG and CSV files.  Expected values come from the independent loop of
 test_analysis (closed-form plant, control.c2d) where numbers are checked."""
 
 import csv
-import importlib.util
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
 
-EXPERIMENTS = Path(__file__).resolve().parents[2] / "experiments"
 MODEL = "ServoLab.Plants.VoltageDrive"
-
-
-def load(name):
-    spec = importlib.util.spec_from_file_location(f"experiment_{name}", EXPERIMENTS / f"{name}.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
 
 
 def read_csv(path):
@@ -32,8 +22,8 @@ def check_png(path):
     assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
-def test_step_response(fmu, tmp_path):
-    mod = load("step_response")
+def test_step_response(fmu, tmp_path, experiment):
+    mod = experiment("step_response")
     out = mod.run(tmp_path, fmu=fmu(MODEL), stop_time=0.08)
     check_png(tmp_path / "step_response.png")
     header, rows = read_csv(tmp_path / "step_response.csv")
@@ -48,8 +38,8 @@ def test_step_response(fmu, tmp_path):
         float(pd["predicted (samples)"][3]), abs=0.05)
 
 
-def test_bode(fmu, tmp_path):
-    mod = load("bode")
+def test_bode(fmu, tmp_path, experiment):
+    mod = experiment("bode")
     out = mod.run(tmp_path, fmu=fmu(MODEL), sample_periods=(1e-3, 2e-3), n_frequencies=4,
                   f_min=5.0, periods=3)
     check_png(tmp_path / "bode.png")
@@ -58,8 +48,8 @@ def test_bode(fmu, tmp_path):
     assert out["max_db"] < 0.5 and out["max_deg"] < 3.0
 
 
-def test_sampling_delay(fmu, tmp_path):
-    mod = load("sampling_delay")
+def test_sampling_delay(fmu, tmp_path, experiment):
+    mod = experiment("sampling_delay")
     out = mod.run(tmp_path, fmu=fmu(MODEL), sample_periods=[1e-3, 4e-3],
                   delay_fractions=(0.0, 1.0), stop_time=0.15, measure_margin=False)
     check_png(tmp_path / "sampling_delay.png")
@@ -80,8 +70,8 @@ def test_sampling_delay(fmu, tmp_path):
                if s)
 
 
-def test_sampling_delay_measured_phase_margin(fmu, tmp_path):
-    mod = load("sampling_delay")
+def test_sampling_delay_measured_phase_margin(fmu, tmp_path, experiment):
+    mod = experiment("sampling_delay")
     out = mod.run(tmp_path, fmu=fmu(MODEL), sample_periods=[1e-3], delay_fractions=(0.5,),
                   stop_time=0.1, measure_margin=True)
     row = dict(zip(mod.HEADER, out["rows"][0]))

@@ -1,13 +1,8 @@
 """The issue-4 experiments run (quick=True) and write their PNG and CSV files."""
 
 import csv
-import importlib
-import sys
-from pathlib import Path
 
 import pytest
-
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "experiments"))
 
 PWM, AVG, GATE = ("ServoLab.Plants.PWMDrive", "ServoLab.Plants.AveragedDrive",
                   "ServoLab.Plants.GateDrive")
@@ -28,15 +23,15 @@ def _check_outputs(out, stem, extra_csv=()):
         assert all(len(r) == len(rows[0]) for r in rows), name
 
 
-def test_pwm_ripple_quick(fmu, tmp_path):
-    mod = importlib.import_module("pwm_ripple")
+def test_pwm_ripple_quick(fmu, tmp_path, experiment):
+    mod = experiment("pwm_ripple")
     res = mod.run(tmp_path, fmu=fmu(PWM), quick=True)
     _check_outputs(tmp_path, "pwm_ripple", ["pwm_ripple_traces.csv"])
     assert res["max_rel_error"] < 1e-2
 
 
-def test_freewheeling_quick(fmu, tmp_path):
-    mod = importlib.import_module("freewheeling")
+def test_freewheeling_quick(fmu, tmp_path, experiment):
+    mod = experiment("freewheeling")
     res = mod.run(tmp_path, fmu=fmu(GATE), quick=True)
     _check_outputs(tmp_path, "freewheeling", ["freewheeling_peaks.csv"])
     assert res["clamp_error"] < 0.02            # Ron·i of the conducting diode
@@ -45,8 +40,8 @@ def test_freewheeling_quick(fmu, tmp_path):
         assert abs(rel) < 1e-3, (fw, Goff, peak, expected)
 
 
-def test_bridge_modes_quick(fmu, tmp_path):
-    mod = importlib.import_module("bridge_modes")
+def test_bridge_modes_quick(fmu, tmp_path, experiment):
+    mod = experiment("bridge_modes")
     res = mod.run(tmp_path, fmu=fmu(GATE), quick=True)
     _check_outputs(tmp_path, "bridge_modes")
     measured, analytic = res["decay"][4]             # brake: decays within the quick run
@@ -54,8 +49,8 @@ def test_bridge_modes_quick(fmu, tmp_path):
     assert abs(res["coast_current_end"]) < 1e-4
 
 
-def test_switched_vs_averaged_quick(fmu, tmp_path):
-    mod = importlib.import_module("switched_vs_averaged")
+def test_switched_vs_averaged_quick(fmu, tmp_path, experiment):
+    mod = experiment("switched_vs_averaged")
     res = mod.run(tmp_path, fmu=fmu(PWM), avg_fmu=fmu(AVG), quick=True)
     _check_outputs(tmp_path, "switched_vs_averaged", ["switched_vs_averaged_step.csv"])
     for row in res["step"]:

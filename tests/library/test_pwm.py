@@ -1,23 +1,20 @@
 """Acceptance tests of issue 4: the switch-level PWM H-bridge plants.
 
 PWMDrive, AveragedDrive and GateDrive are built from modelica/ServoLab by the
-session fixture ``fmu`` and driven by explicit FMU2Slave loops (the thin
-wrapper ``Drive`` of experiments/pwm_common.py).  Expected values are closed
+session fixture ``fmu`` and driven by explicit step loops through
+:class:`servolab.Plant`.  Expected values are closed
 forms written here: the exact RL ripple of a square wave, the mean voltage
 m·Vdc, the dead-time error 2·t_dead·f·Vdc, the analytic switching instants of
 the carrier, the diode clamp Vdc + Vknee, the RL current decay.
 """
 
 import math
-import sys
 import time
-from pathlib import Path
 
 import numpy as np
 import pytest
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "experiments"))
-from pwm_common import Drive  # noqa: E402  (test harness: FMU2Slave wrapper)
+from servolab import FMUError, Plant
 
 PWM, AVG, GATE = ("ServoLab.Plants.PWMDrive", "ServoLab.Plants.AveragedDrive",
                   "ServoLab.Plants.GateDrive")
@@ -69,7 +66,7 @@ RIPPLE_CASES = [  # (pwm_mode, carrier, m, f_pwm, L)
 def test_locked_rotor_ripple_matches_exact_rl_form(fmu, mode, carrier, m, f, L):
     T = 1 / f
     R_tot = R + 2 * RON
-    with Drive(fmu(PWM), dict(Il=1e9, m=m, pwm_mode=mode, carrier=carrier, f_pwm=f, L=L, R=R,
+    with Plant.open(fmu(PWM), dict(Il=1e9, m=m, pwm_mode=mode, carrier=carrier, f_pwm=f, L=L, R=R,
                               Ron=RON)) as d:
         k0 = settle(L, R_tot, T)
         d.step_to(k0 * T)
@@ -94,7 +91,7 @@ def test_mean_armature_voltage_is_m_vdc(fmu, mode, carrier, m):
     f = 20e3
     T = 1 / f
     # Ron = 1e-6: the on-state drops (< 2·Ron·|i|) stay below 1e-5 V
-    with Drive(fmu(PWM), dict(Il=1e9, m=m, pwm_mode=mode, carrier=carrier, f_pwm=f,
+    with Plant.open(fmu(PWM), dict(Il=1e9, m=m, pwm_mode=mode, carrier=carrier, f_pwm=f,
                               Ron=1e-6)) as d:
         k = settle(L0, R, T)
         d.step_to(k * T)
@@ -107,7 +104,7 @@ def test_mean_armature_voltage_is_m_vdc(fmu, mode, carrier, m):
     (2, 1, 0.5, 1e-6, 20e3), (2, 2, -0.6, 2e-6, 10e3), (2, 1, -0.5, 0.5e-6, 20e3)])
 def test_dead_time_error_opposes_current(fmu, mode, carrier, m, t_dead, f):
     T = 1 / f
-    with Drive(fmu(PWM), dict(Il=1e9, m=m, pwm_mode=mode, carrier=carrier, f_pwm=f,
+    with Plant.open(fmu(PWM), dict(Il=1e9, m=m, pwm_mode=mode, carrier=carrier, f_pwm=f,
                               t_dead=t_dead, Ron=1e-6, Vknee=0)) as d:
         k = settle(L0, R, T)
         d.step_to(k * T)
@@ -131,7 +128,7 @@ def test_switched_and_averaged_agree_on_means(fmu, mode, carrier, m, tau_ext):
     k = int(round(0.1 / T))
     means = []
     for model in (PWM, AVG):
-        with Drive(fmu(model), p) as d:
+        with Plant.open(fmu(model), p) as d:
             d.step_to(k * T)
             times, y = period_samples(d, k * T, T, ["i", "w_l"], midpoints=True)
             means.append(y.mean(axis=0))
@@ -146,7 +143,7 @@ def test_switched_and_averaged_agree_on_means(fmu, mode, carrier, m, tau_ext):
 def test_duty_step_applies_to_both_legs_in_the_same_period(fmu, mode):
     f = 20e3
     T = 1 / f
-    with Drive(fmu(PWM), dict(Il=1e9, m=-0.8, pwm_mode=mode, f_pwm=f, Ron=1e-6)) as d:
+    with Plant.open(fmu(PWM), dict(Il=1e9, m=-0.8, pwm_mode=mode, f_pwm=f, Ron=1e-6)) as d:
         d.step_to(20.5 * T)              # change m mid-period: sampled at the start of period 21
         d.set("m", 0.8)
         mean, _ = mean_over_period(d, 21, T, ["v_arm"])
@@ -155,7 +152,7 @@ def test_duty_step_applies_to_both_legs_in_the_same_period(fmu, mode):
 
 def test_first_period_uses_the_initial_duty(fmu):
     T = 1 / 20e3
-    with Drive(fmu(PWM), dict(Il=1e9, m=1.0, Ron=1e-6)) as d:
+    with Plant.open(fmu(PWM), dict(Il=1e9, m=1.0, Ron=1e-6)) as d:
         mean, _ = mean_over_period(d, 0, T, ["v_arm"])
     assert mean[0] == pytest.approx(VDC, rel=1e-3)
 
@@ -192,7 +189,7 @@ def test_switching_instants_located_to_1ns_inside_large_steps(fmu, mode, carrier
         return out[0] - out[1]
 
     ed = sorted({e for a, b in legs for e in (a, b, a + t_dead, b + t_dead)} - {T})
-    with Drive(fmu(PWM), dict(Il=1e9, m=m, pwm_mode=mode, carrier=carrier, f_pwm=f,
+    with Plant.open(fmu(PWM), dict(Il=1e9, m=m, pwm_mode=mode, carrier=carrier, f_pwm=f,
                               t_dead=t_dead)) as d:
         d.step_to(30 * T)
         i_sign = np.sign(d.get(["i"])[0])
@@ -214,23 +211,23 @@ def test_one_ms_steps_equal_one_us_steps(fmu):
     change i by (2·Vdc/L)·1e-9 = 3.7e-4 A."""
     names = ["i", "w_m", "phi_m"]
     p = dict(m=0.5, f_pwm=20e3)
-    with Drive(fmu(PWM), p) as a:
+    with Plant.open(fmu(PWM), p) as a:
         big = a.sample(np.arange(1, 6) * 1e-3, names)
-    with Drive(fmu(PWM), p) as b:
+    with Plant.open(fmu(PWM), p) as b:
         small = b.sample(np.arange(1, 5001) * 1e-6, names)
     assert np.max(np.abs(big[:, 0] - small[999::1000, 0])) < 1e-5
     assert np.max(np.abs(big[:, 1] - small[999::1000, 1]) / np.abs(small[999::1000, 1])) < 1e-6
 
     # FMU state: restore the 2 ms state of a 1 ms-step run, continue with 1 µs steps
-    with Drive(fmu(PWM), p) as c:
+    with Plant.open(fmu(PWM), p) as c:
         c.step_to(1e-3)
         c.step_to(2e-3)
-        state = c.slave.getFMUstate()
+        state = c.get_fmu_state()
         c.step_to(3e-3)
-        c.slave.setFMUstate(state)
-        c.t = 2e-3
+        c.set_fmu_state(state)
+        assert c.time == 2e-3
         fine = c.sample(2e-3 + np.arange(1, 101) * 1e-6, names)
-        c.slave.freeFMUstate(state)
+        c.free_fmu_state(state)
     assert np.max(np.abs(fine[:, 0] - small[2000:2100, 0])) < 1e-5
 
 
@@ -239,7 +236,7 @@ def test_coast_discontinuous_conduction_no_chattering(fmu):
     against Vdc + 2·Vknee (state event: diodes on), reaches zero at the analytic instant, the
     diodes block (state event) and it stays zero through one long doStep."""
     Vk = 0.7
-    with Drive(fmu(GATE), dict(Il=1e9, gates=1, Vknee=Vk)) as d:
+    with Plant.open(fmu(GATE), dict(Il=1e9, gates=1, Vknee=Vk)) as d:
         t_off = 5e-4
         d.step_to(t_off)
         i0 = d.get(["i"])[0]
@@ -264,7 +261,7 @@ def test_coast_discontinuous_conduction_no_chattering(fmu):
 def test_outputs_follow_an_input_change_before_the_next_step(fmu):
     """Reading outputs right after switching to coast: the diodes already carry the current
     (no 1e6 V artefact from an open switch with a stale diode state)."""
-    with Drive(fmu(GATE), dict(Il=1e9, gates=1, Vknee=0.7)) as d:
+    with Plant.open(fmu(GATE), dict(Il=1e9, gates=1, Vknee=0.7)) as d:
         d.step_to(5e-4)
         d.set("gates", 3)
         i, v_A = d.get(["i", "v_A"])
@@ -275,7 +272,7 @@ def test_outputs_follow_an_input_change_before_the_next_step(fmu):
 def test_coast_spinning_motor_current_dies_out(fmu):
     """Coasting a spinning motor: back EMF < Vdc + 2·Vknee, the current dies out and only the
     off-state leakage (~Goff·E) remains; 0.2 s of coasting in a few doSteps is fast."""
-    with Drive(fmu(GATE), dict(gates=1)) as d:
+    with Plant.open(fmu(GATE), dict(gates=1)) as d:
         d.step_to(0.1)
         d.set("gates", 3)
         start = time.perf_counter()
@@ -288,7 +285,7 @@ def test_coast_spinning_motor_current_dies_out(fmu):
 
 def test_switch_off_without_diodes_inductive_kick(fmu):
     Goff = 1e-6
-    with Drive(fmu(GATE), dict(Il=1e9, gates=1, freewheeling=False, Goff=Goff)) as d:
+    with Plant.open(fmu(GATE), dict(Il=1e9, gates=1, freewheeling=False, Goff=Goff)) as d:
         d.step_to(5e-4)
         i0 = d.get(["i"])[0]
         d.set("gates", 3)
@@ -315,13 +312,13 @@ def test_validate_fmu(fmu, model):
 @pytest.mark.parametrize("m", [1.5, -2.0])
 def test_duty_outside_range_is_clamped_and_logged(fmu, model, m):
     T = 1 / 20e3
-    with Drive(fmu(model), dict(Il=1e9, m=m, Ron=1e-6)) as d:
+    with Plant.open(fmu(model), dict(Il=1e9, m=m, Ron=1e-6)) as d:
         k = 10
         d.step_to(k * T)
         mean, _ = mean_over_period(d, k, T, ["v_arm"])
         log = list(d.log)
     assert mean[0] == pytest.approx(math.copysign(VDC, m), rel=1e-3)
-    warnings = [msg for status, msg in log if status == 1]
+    warnings = [msg for msg in log if msg.startswith("[WARNING]")]
     assert any("clamped" in msg and "m" in msg for msg in warnings), log
 
 
@@ -331,28 +328,21 @@ BAD = [("f_pwm", 0.0, "f_pwm"), ("f_pwm", -1e3, "f_pwm"), ("t_dead", 25e-6, "t_d
 
 
 def init_failure(path, params):
-    """(exception, log) of an initialization with `params` that is expected to fail."""
-    d = object.__new__(Drive)
+    """The FMUError of an initialization with `params` that is expected to fail (None if not)."""
     try:
-        Drive.__init__(d, path, params)
-    except Exception as exc:  # noqa: BLE001
-        try:
-            d.slave.freeInstance()
-        except Exception:  # noqa: BLE001
-            pass
-        return exc, list(d.log)
-    d.free()
-    return None, list(d.log)
+        Plant.open(path, params).free()
+    except FMUError as exc:
+        return exc
+    return None
 
 
 @pytest.mark.parametrize("model", [PWM, AVG, GATE])
 @pytest.mark.parametrize("name,value,named", BAD)
 def test_bad_parameter_rejected_at_initialization(fmu, model, name, value, named):
-    from fmpy.fmi1 import FMICallException
     if model == GATE and name in ("f_pwm", "t_dead"):
         pytest.skip("GateDrive has no PWM parameters")
-    exc, log = init_failure(fmu(model), {name: value})
-    assert isinstance(exc, FMICallException), (exc, log)
-    assert exc.status == 3 and "fmi2EnterInitializationMode" in str(exc)     # fmi2Error
-    errors = [msg for status, msg in log if status >= 3]
-    assert any(named in msg for msg in errors), log
+    exc = init_failure(fmu(model), {name: value})
+    assert isinstance(exc, FMUError), exc
+    assert exc.status == 3 and exc.function == "fmi2EnterInitializationMode"     # fmi2Error
+    errors = [msg for msg in exc.log if msg.startswith(("[ERROR]", "[FATAL]"))]
+    assert any(named in msg for msg in errors), exc.log

@@ -13,9 +13,9 @@ constant inputs, and from rumoca 0.10.2's own simulation of the Modelica model
 (tests/reference/VoltageDrive*.csv, written by make_references.py).
 """
 
+import fmpy
 import numpy as np
 import pytest
-import fmpy
 from fmpy.validation import validate_fmu
 from scipy.linalg import expm
 
@@ -53,30 +53,19 @@ def check(tube, what, kind, t, res, cf):
         tube(NAME, f"{what}: {var}", t, cf[var], t, res[var], kind=kind)
 
 
-def cs_loop(slave, step, stop=T_END, u=None, tau_ext=None, before_init=None,
+def cs_loop(plant, step, stop=T_END, u=None, tau_ext=None, before_init=None,
             tolerance=CS_RTOL):
-    """Manual doStep loop.  `before_init` values are set with setReal after
-    instantiation (before initialization); `u`/`tau_ext` are set after
-    initialization, at t = 0 (a step at t = 0).  Returns {name: array}."""
-    vr = slave.vr
-    slave.setupExperiment(tolerance=tolerance, startTime=0.0)
-    for name, value in (before_init or {}).items():
-        slave.setReal([vr[name]], [value])
-    slave.enterInitializationMode()
-    slave.exitInitializationMode()
+    """Explicit doStep loop.  `before_init` values are set after instantiation
+    (before initialization); `u`/`tau_ext` are set after initialization, at
+    t = 0 (a step at t = 0).  Returns {name: array}."""
+    plant.initialize(before_init, tolerance=tolerance)
     if u is not None:
-        slave.setReal([vr["u"]], [u])
+        plant.set("u", u)
     if tau_ext is not None:
-        slave.setReal([vr["tau_ext"]], [tau_ext])
-    refs = [vr[n] for n in OUTPUTS]
-    n = int(round(stop / step))
-    rows = [[0.0] + list(slave.getReal(refs))]
-    for k in range(n):
-        t = k * step
-        slave.doStep(currentCommunicationPoint=t, communicationStepSize=step)
-        rows.append([(k + 1) * step] + list(slave.getReal(refs)))
-    slave.terminate()
-    data = np.array(rows)
+        plant.set("tau_ext", tau_ext)
+    times = np.arange(int(round(stop / step)) + 1) * step
+    rows = np.vstack([plant.get(OUTPUTS), plant.sample(times[1:], OUTPUTS)])
+    data = np.column_stack([times, rows])
     out = {"time": data[:, 0]}
     out.update({name: data[:, j + 1] for j, name in enumerate(OUTPUTS)})
     return out
@@ -121,20 +110,20 @@ def test_step_model_exchange(fmu, tube):
 
 
 @pytest.mark.parametrize("step", [1e-3, 1e-2])
-def test_step_co_simulation(fmu_slave, tube, step):
-    res = cs_loop(fmu_slave(MODEL), step, u=12.0)
+def test_step_co_simulation(plant, tube, step):
+    res = cs_loop(plant(MODEL), step, u=12.0)
     t = res["time"]
     assert len(t) == round(T_END / step) + 1
     check(tube, f"CS {step:g} s u=12", "CS/closed form", t, res, closed_form(t, u=12.0))
 
 
-def test_step_matches_rumoca(fmu, fmu_slave, tube, reference):
+def test_step_matches_rumoca(fmu, plant, tube, reference):
     ref = reference("VoltageDriveStep12V")
     res = me(fmu, {"u": 12.0})
     for var in OUTPUTS:
         tube(NAME, f"ME u=12 vs rumoca: {var}", ref["time"], ref[var], res["time"], res[var],
              kind="ME/rumoca")
-    cs = cs_loop(fmu_slave(MODEL), 1e-3, u=12.0)
+    cs = cs_loop(plant(MODEL), 1e-3, u=12.0)
     for var in OUTPUTS:
         y_ref = np.interp(cs["time"], ref["time"], ref[var])
         tube(NAME, f"CS 1 ms u=12 vs rumoca: {var}", cs["time"], y_ref, cs["time"], cs[var],
@@ -169,8 +158,8 @@ def test_external_torque_model_exchange(fmu, tube, reference):
 
 
 @pytest.mark.parametrize("step", [1e-3, 1e-2])
-def test_external_torque_co_simulation(fmu_slave, tube, step):
-    res = cs_loop(fmu_slave(MODEL), step, u=0.0, tau_ext=0.1)
+def test_external_torque_co_simulation(plant, tube, step):
+    res = cs_loop(plant(MODEL), step, u=0.0, tau_ext=0.1)
     t = res["time"]
     check(tube, f"CS {step:g} s tau_ext=0.1", "CS/closed form", t, res,
           closed_form(t, u=0.0, tau_ext=0.1))
@@ -181,7 +170,7 @@ def test_external_torque_co_simulation(fmu_slave, tube, step):
 # ---------------------------------------------------------------------------
 
 @pytest.mark.parametrize("param", list(DEFAULTS))
-def test_parameter_change_follows(fmu, fmu_slave, tube, param):
+def test_parameter_change_follows(fmu, plant, tube, param):
     """Each top-level parameter x1.5: the response is the closed form with the
     new value (bindings motor.R = R, ..., gear.ratio = r, load.J = Il,
     bearing.d = b and the reflected inertia follow).  L only shapes the
@@ -197,7 +186,7 @@ def test_parameter_change_follows(fmu, fmu_slave, tube, param):
     cf0 = closed_form(t, **inputs)
     moved = max(np.max(np.abs(cf[v] - cf0[v])) / np.max(np.abs(cf0[v])) for v in OUTPUTS)
     assert moved > 0.01, moved
-    cs = cs_loop(fmu_slave(MODEL), cs_step, stop=stop, before_init=dict(new, **inputs))
+    cs = cs_loop(plant(MODEL), cs_step, stop=stop, before_init=dict(new, **inputs))
     check(tube, f"CS {cs_step:g} s {param} x1.5", "CS changed params/closed form",
           cs["time"], cs, closed_form(cs["time"], **inputs, **new))
 
@@ -226,11 +215,11 @@ def test_calculated_parameters_follow(fmu):
 # inputs, reset
 # ---------------------------------------------------------------------------
 
-def test_inputs_set_before_initialization_hold(fmu, fmu_slave, tube):
+def test_inputs_set_before_initialization_hold(fmu, plant, tube):
     """u and tau_ext set before initialization (never set again) act over the
     whole run: the response is the closed form of the constant inputs."""
     cf_args = dict(u=12.0, tau_ext=-0.05)
-    cs = cs_loop(fmu_slave(MODEL), 1e-2, before_init={"u": 12.0, "tau_ext": -0.05})
+    cs = cs_loop(plant(MODEL), 1e-2, before_init={"u": 12.0, "tau_ext": -0.05})
     check(tube, "CS inputs before init", "CS/closed form", cs["time"], cs,
           closed_form(cs["time"], **cf_args))
     # the same through fmpy's start_values (ME and CS), no input signals
@@ -243,24 +232,17 @@ def test_inputs_set_before_initialization_hold(fmu, fmu_slave, tube):
               t, res, closed_form(t, **cf_args))
 
 
-def test_inputs_hold_until_changed(fmu_slave, tube):
+def test_inputs_hold_until_changed(plant, tube):
     """u = 12 V from t = 0, changed to u = -6 V, tau_ext = 0.1 at t = 0.05 (a
     communication point): piecewise closed form, restarted from the state at 0.05."""
-    slave = fmu_slave(MODEL)
-    vr = slave.vr
+    drive = plant(MODEL)
     step = 1e-3
-    slave.setupExperiment(tolerance=CS_RTOL, startTime=0.0)
-    slave.setReal([vr["u"]], [12.0])
-    slave.enterInitializationMode()
-    slave.exitInitializationMode()
-    refs = [vr[n] for n in OUTPUTS]
-    rows = [[0.0] + list(slave.getReal(refs))]
+    drive.initialize({"u": 12.0}, tolerance=CS_RTOL)
+    rows = [[0.0] + list(drive.get(OUTPUTS))]
     for k in range(100):
         if k == 50:
-            slave.setReal([vr["u"], vr["tau_ext"]], [-6.0, 0.1])
-        slave.doStep(currentCommunicationPoint=k * step, communicationStepSize=step)
-        rows.append([(k + 1) * step] + list(slave.getReal(refs)))
-    slave.terminate()
+            drive.set_values({"u": -6.0, "tau_ext": 0.1})
+        rows.append([(k + 1) * step] + list(drive.sample([(k + 1) * step], OUTPUTS)[0]))
     data = np.array(rows)
     res = {"time": data[:, 0], **{n: data[:, j + 1] for j, n in enumerate(OUTPUTS)}}
     t = res["time"]
@@ -272,22 +254,22 @@ def test_inputs_hold_until_changed(fmu_slave, tube):
     assert res["w_m"][-1] < 0.5 * res["w_m"][50]      # the change acted
 
 
-def test_reset_then_rerun_is_identical(fmu_slave):
-    slave = fmu_slave(MODEL)
-    first = cs_loop(slave, 1e-3, u=12.0, tau_ext=0.02)
-    slave.reset()
-    second = cs_loop(slave, 1e-3, u=12.0, tau_ext=0.02)
+def test_reset_then_rerun_is_identical(plant):
+    drive = plant(MODEL)
+    first = cs_loop(drive, 1e-3, u=12.0, tau_ext=0.02)
+    drive.reset()
+    second = cs_loop(drive, 1e-3, u=12.0, tau_ext=0.02)
     for var in ["time"] + OUTPUTS:
         np.testing.assert_array_equal(first[var], second[var], err_msg=var)
     # reset restored the inputs' start values (0): a run without setting them stays at rest
-    slave.reset()
-    rest = cs_loop(slave, 1e-2)
+    drive.reset()
+    rest = cs_loop(drive, 1e-2)
     for var in OUTPUTS:
         assert np.all(rest[var] == 0.0), var
     # and a reset after changing parameters restores the defaults
-    slave.reset()
-    cs_loop(slave, 1e-2, before_init={"R": 3.0, "r": 30.0}, u=12.0)
-    slave.reset()
-    third = cs_loop(slave, 1e-3, u=12.0, tau_ext=0.02)
+    drive.reset()
+    cs_loop(drive, 1e-2, before_init={"R": 3.0, "r": 30.0}, u=12.0)
+    drive.reset()
+    third = cs_loop(drive, 1e-3, u=12.0, tau_ext=0.02)
     for var in ["time"] + OUTPUTS:
         np.testing.assert_array_equal(first[var], third[var], err_msg=var)

@@ -12,8 +12,14 @@ import pytest
 from fmpy.util import read_csv
 
 import servolab
-from servolab import (ConfigurationError, ControllerError, CosimulationError, FMUError,
-                      ServoLabError, cosimulate)
+from servolab import (
+    ConfigurationError,
+    ControllerError,
+    CosimulationError,
+    FMUError,
+    ServoLabError,
+    cosimulate,
+)
 from servolab.control import PD, PID, position_velocity_cascade
 from servolab.sensors import QuadratureEncoder
 

@@ -26,13 +26,19 @@ Modules, one concept each:
 """
 
 from ..errors import AnalysisError
+from . import ripple
 from .discretization import discretize
 from .frequency_response import FrequencyResponse, measure_frequency_response, sine_fit
 from .linearization import linearize
 from .metrics import StepMetrics, step_metrics
-from . import ripple
-from .prediction import (LoopPrediction, controller_parts, controller_state_space,
-                         evaluate_frequency_response, predict_loop, predict_step)
+from .prediction import (
+                         LoopPrediction,
+                         controller_parts,
+                         controller_state_space,
+                         evaluate_frequency_response,
+                         predict_loop,
+                         predict_step,
+)
 
 __all__ = [
     "AnalysisError",

@@ -162,8 +162,12 @@ class _Logger:
 
     def __init__(self):
         from fmpy import calloc, free
-        from fmpy.fmi2 import (fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
-                               fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
+        from fmpy.fmi2 import (
+            fmi2CallbackAllocateMemoryTYPE,
+            fmi2CallbackFreeMemoryTYPE,
+            fmi2CallbackFunctions,
+            fmi2CallbackLoggerTYPE,
+        )
 
         self.messages = deque(maxlen=LOG_LINES)
         self.callbacks = fmi2CallbackFunctions()
@@ -339,6 +343,35 @@ class Plant:
         self._instantiated = True
         self._component = self._fmu.component
 
+    @classmethod
+    def open(cls, fmu: str | os.PathLike, start_values: Mapping[str, Any] | None = None, *,
+             tolerance: float | None = None, interface: str = "CoSimulation",
+             instance_name: str | None = None) -> Plant:
+        """A new instance, initialized with `start_values` (freed again if that fails).
+
+        Parameters
+        ----------
+        fmu : str or pathlib.Path
+            The ``.fmu`` file or an extracted FMU directory.
+        start_values : dict, optional
+            Set before initialization (see :meth:`initialize`).
+        tolerance : float, optional
+            Relative tolerance of the FMU's integrator.
+        interface : {"CoSimulation", "ModelExchange"}
+        instance_name : str, optional
+
+        Returns
+        -------
+        Plant
+        """
+        plant = cls(fmu, interface, instance_name)
+        try:
+            plant.initialize(start_values, tolerance=tolerance)
+        except BaseException:
+            plant.free()
+            raise
+        return plant
+
     # ---- description ---------------------------------------------------------------
 
     def info(self, name: str) -> VariableInfo:
@@ -492,6 +525,19 @@ class Plant:
             self.step_to(t)
             out[k] = vector.read()
         return out
+
+    def get_fmu_state(self) -> Any:
+        """``fmi2GetFMUstate``: a snapshot to return to with :meth:`set_fmu_state`."""
+        return self._call("fmi2GetFMUstate", self._fmu.getFMUstate), self.time
+
+    def set_fmu_state(self, state: Any) -> None:
+        """``fmi2SetFMUstate``: return to a snapshot of :meth:`get_fmu_state` (and its time)."""
+        self._call("fmi2SetFMUstate", self._fmu.setFMUstate, state[0])
+        self.time = state[1]
+
+    def free_fmu_state(self, state: Any) -> None:
+        """``fmi2FreeFMUstate`` of a snapshot."""
+        self._call("fmi2FreeFMUstate", self._fmu.freeFMUstate, state[0])
 
     # ---- Model Exchange --------------------------------------------------------------
 
