@@ -6,6 +6,7 @@ string literals; symbols are printed as ``V(<value reference>)``.
 """
 
 import re
+from pathlib import Path
 
 import sympy
 from sympy.printing.c import C99CodePrinter
@@ -242,12 +243,21 @@ def _comment(symbols):
     return text[:200]
 
 
+def _where(location):
+    """A source location as written into the FMU: relative to its library root (no absolute paths)."""
+    if location is None:
+        return "unknown location"
+    if hasattr(location, "relative"):
+        return location.relative()
+    return Path(str(location)).name
+
+
 def _assertions(model, indices, c, fail_value):
     """Checks of assert(): errors return `fail_value`, warnings are logged when they start to fail."""
     lines = []
     for k in indices:
         a = model.assertions[k]
-        text = c_string(f"{a.message} ({a.location}: {a.condition})")
+        text = c_string(f"{a.message} ({_where(a.location)}: {a.condition})")
         if a.level == "error":
             lines.append(f"    if (!({c(a.condition)})) {{\n"
                          f"        sl_log_error(m, \"assertion failed at t = %.17g: %s\", m->time, {text});\n"
@@ -402,7 +412,7 @@ def _update_relations(model, c, vr):
         keyword = "if"
         for w in clauses:
             cond = " || ".join(f"fire[{triggers.index(t)}]" for t in w.triggers)
-            apply.append(f"    {keyword} ({cond}) {{ /* {_comment([target])} = ... at {_comment(str(w.location))} */")
+            apply.append(f"    {keyword} ({cond}) {{ /* {_comment([target])} = ... at {_comment(_where(w.location))} */")
             apply.append(f"        next_value = {c(w.expr)};")
             apply.append(f"        if (next_value != V({vr[target]})) {{ V({vr[target]}) = next_value; changed++; }}")
             apply.append("    }")

@@ -16,6 +16,7 @@ Conventions
 """
 
 from dataclasses import dataclass, field
+from pathlib import PurePath
 from typing import Optional
 
 import sympy
@@ -28,13 +29,40 @@ TIME = sympy.Symbol("time", real=True)
 
 @dataclass(frozen=True)
 class SourceLocation:
-    """A place in a Modelica source file."""
+    """A place in a Modelica source file.
+
+    Attributes
+    ----------
+    file : str
+        The file as the front-end read it (absolute or relative to the working
+        directory); error messages name it so that the user finds the file.
+    line : int
+        1-based line number.
+    library_path : str or None
+        The file relative to its library root (the first parent folder that is
+        not a Modelica package, e.g. ``ServoLab/Machines/DCMotor.mo``; for a
+        file outside any package its name).  Everything written into an FMU
+        uses this form, so that FMUs do not depend on where the sources live.
+    """
 
     file: str
     line: int
+    library_path: str | None = field(default=None, compare=False)
 
-    def __str__(self):
+    def __str__(self) -> str:
         return f"{self.file}:{self.line}"
+
+    def relative(self) -> str:
+        """``library_path:line``: the location independent of where the library lives.
+
+        Returns
+        -------
+        str
+            E.g. ``ServoLab/Machines/DCMotor.mo:25``; without a `library_path`,
+            the file's name and the line.
+        """
+        name = self.library_path or PurePath(self.file.replace("\\", "/")).name
+        return f"{name}:{self.line}"
 
 
 @dataclass

@@ -16,7 +16,7 @@ import sympy
 from ..errors import ModelError, UnsupportedError
 from .flatmodel import TIME, Assertion, Equation, FlatModel, Relation, SourceLocation, Variable, WhenAssignment
 
-__all__ = ["load_flat_model", "RUMOCA_VERSION"]
+__all__ = ["load_flat_model", "library_path", "RUMOCA_VERSION"]
 
 #: The rumoca release the adapter was written against (pinned in pyproject.toml).
 RUMOCA_VERSION = "0.10.2"
@@ -40,6 +40,28 @@ def _scalar_names(name, dims):
     return [f"{name}[{','.join(str(i + 1) for i in idx)}]" for idx in np.ndindex(*dims)]
 
 
+def library_path(path):
+    """`path` relative to its library root: the first parent folder without a ``package.mo``.
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        A Modelica source file.
+
+    Returns
+    -------
+    str
+        With ``/`` separators, e.g. ``ServoLab/Machines/DCMotor.mo`` for
+        ``<anywhere>/modelica/ServoLab/Machines/DCMotor.mo``, or just the file
+        name for a file that is not part of a package.
+    """
+    path = Path(path).resolve()
+    root = path.parent
+    while (root / "package.mo").is_file() and root.parent != root:
+        root = root.parent
+    return path.relative_to(root).as_posix()
+
+
 class _Sources:
     """Maps rumoca source spans to file:line."""
 
@@ -47,18 +69,18 @@ class _Sources:
         self._files = {}
         for source_id, path, text in source_map.get("files", []):
             starts = [0] + [m.end() for m in re.finditer("\n", text)]
-            self._files[source_id] = (path, text, starts)
+            self._files[source_id] = (path, text, starts, library_path(path))
 
     def location(self, provenance):
         span = (provenance or {}).get("span") if isinstance(provenance, dict) else None
         if not span or span.get("source") not in self._files:
             return None
-        path, _, starts = self._files[span["source"]]
+        path, _, starts, relative = self._files[span["source"]]
         line = int(np.searchsorted(starts, span["start"], side="right"))
-        return SourceLocation(path, line)
+        return SourceLocation(path, line, relative)
 
     def texts(self):
-        return [(path, text) for path, text, _ in self._files.values()]
+        return [(path, text) for path, text, _, _ in self._files.values()]
 
 
 class _Translator:
@@ -491,7 +513,7 @@ def _line_of(path, pattern):
     try:
         for number, line in enumerate(Path(path).read_text().splitlines(), 1):
             if re.search(pattern, line):
-                return SourceLocation(str(path), number)
+                return SourceLocation(str(path), number, library_path(path))
     except OSError:
         pass
     return None

@@ -11,15 +11,12 @@ An FMU is rebuilt only when its inputs changed: the Modelica sources under
 of those inputs is stored in the FMU (``resources/build-inputs.txt``).
 """
 
-import hashlib
 import tomllib
 import zipfile
 from pathlib import Path
 
-from .. import __version__
 from ..errors import ModelError
-from .packaging import RUNTIME_DIR, build_fmu, model_identifier
-from .frontend import RUMOCA_VERSION
+from .packaging import build_fmu, inputs_digest, model_identifier
 
 __all__ = ["build_all", "find_manifest", "read_manifest", "BuildTarget"]
 
@@ -69,18 +66,7 @@ def read_manifest(manifest):
 
 
 def _inputs_digest(target):
-    digest = hashlib.sha256()
-    digest.update(f"servolab {__version__}\0rumoca {RUMOCA_VERSION}\0{target.model}\0".encode())
-    root = target.path if target.path.is_dir() else target.path.parent
-    for mo in sorted(root.rglob("*")):
-        if mo.is_file() and mo.suffix in (".mo", ".order"):
-            digest.update(str(mo.relative_to(root)).encode() + b"\0" + mo.read_bytes() + b"\0")
-    # the modules that turn Modelica into an FMU: a change in them rebuilds every FMU
-    package = Path(__file__).parent
-    compiler = [*package.glob("*.py"), package.parent / "errors.py", *RUNTIME_DIR.glob("*.[ch]")]
-    for src in sorted(compiler):
-        digest.update(src.name.encode() + b"\0" + src.read_bytes() + b"\0")
-    return digest.hexdigest()
+    return inputs_digest(target.path, target.model)
 
 
 def _stored_digest(fmu):

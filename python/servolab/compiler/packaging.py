@@ -25,7 +25,8 @@ from ..errors import ModelError, ToolchainError
 from .frontend import RUMOCA_VERSION, load_flat_model
 from .model_description import model_description_xml
 
-__all__ = ["build_fmu", "RUNTIME_DIR", "model_identifier", "platform_folder"]
+__all__ = ["build_fmu", "inputs_digest", "generate_sources", "RUNTIME_DIR", "model_identifier",
+           "platform_folder"]
 
 #: The fixed C runtime shipped inside the servolab package.
 RUNTIME_DIR = Path(__file__).with_name("runtime")
@@ -33,6 +34,42 @@ _RUNTIME_SOURCES = ("fmi2.c", "solver.c", "linalg.c", "nonlinear.c")
 _RUNTIME_HEADERS = ("model.h", "solver.h")
 _FMI_HEADERS = ("fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.h")
 _ZIP_DATE = (1980, 1, 1, 0, 0, 0)
+
+
+def inputs_digest(path, model):
+    """Hash of everything an FMU is built from, stored as ``resources/build-inputs.txt``.
+
+    The inputs are servolab's and rumoca's versions, the model name, the
+    Modelica sources (``.mo`` and ``.order`` files under the library folder,
+    by their path relative to it) and servolab's own compiler and runtime
+    (by file name).  No absolute path enters, so the digest does not depend on
+    where the checkout lives.
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        The ``.mo`` file or package directory the model is built from.
+    model : str
+        Qualified model name.
+
+    Returns
+    -------
+    str
+        Hexadecimal SHA-256.
+    """
+    path = Path(path)
+    digest = hashlib.sha256()
+    digest.update(f"servolab {__version__}\0rumoca {RUMOCA_VERSION}\0{model}\0".encode())
+    root = path if path.is_dir() else path.parent
+    for mo in sorted(root.rglob("*")):
+        if mo.is_file() and mo.suffix in (".mo", ".order"):
+            digest.update(mo.relative_to(root).as_posix().encode() + b"\0" + mo.read_bytes() + b"\0")
+    # the modules that turn Modelica into an FMU: a change in them rebuilds every FMU
+    package = Path(__file__).parent
+    compiler = [*package.glob("*.py"), package.parent / "errors.py", *RUNTIME_DIR.glob("*.[ch]")]
+    for src in sorted(compiler, key=lambda p: p.name):
+        digest.update(src.name.encode() + b"\0" + src.read_bytes() + b"\0")
+    return digest.hexdigest()
 
 
 def _fmi_headers_dir():
@@ -126,7 +163,9 @@ def build_fmu(path, model, out_dir, *, stamp=None):
         Where ``<ShortName>.fmu`` is written.
     stamp : str, optional
         Text stored as ``resources/build-inputs.txt`` (used by
-        :func:`servolab.compiler.manifest.build_all` to skip unchanged rebuilds).
+        :func:`servolab.compiler.manifest.build_all` to skip unchanged
+        rebuilds); default :func:`inputs_digest` of `path` and `model`, as
+        the manifest build records it.
 
     Returns
     -------
@@ -141,6 +180,8 @@ def build_fmu(path, model, out_dir, *, stamp=None):
         If no C compiler is available or it fails.
     """
     identifier = model_identifier(model)
+    if stamp is None:
+        stamp = inputs_digest(path, model)
     flat = load_flat_model(path, model)
     compiled = compile_flat_model(flat, identifier)
     files, guid = generate_sources(compiled)
@@ -160,8 +201,7 @@ def build_fmu(path, model, out_dir, *, stamp=None):
         entries = [("modelDescription.xml", xml.encode())]
         entries += [(f"sources/{n}", files[n].encode()) for n in sorted(files)]
         entries.append((f"binaries/{folder}/{identifier}{ext}", library.read_bytes()))
-        if stamp is not None:
-            entries.append(("resources/build-inputs.txt", stamp.encode()))
+        entries.append(("resources/build-inputs.txt", stamp.encode()))
         target = out_dir / f"{identifier}.fmu"
         partial = target.with_suffix(".fmu.part")
         with zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as zf:
