@@ -2,7 +2,7 @@
 
 1. PWMDrive (20 kHz bipolar PWM, every edge an event) under a 1 kHz PI speed loop
    (``servolab.cosimulate``), 1 s simulated: real-time factor (target >= 1x, aim 5x).
-   Also the bare FMU2Slave loop with 1 ms steps (no controller), for the master's share.
+   Also a bare Plant step loop with 1 ms steps (no controller), for the master's share.
 2. The same Modelica model with rumoca's own ``simulate`` (constant m = 0.5, output
    interval 1e-4 s, a short interval since it is slow) against the PWMDrive FMU on the
    same task (constant m, 1e-4 s steps): wall time per simulated second (target >= 60x).
@@ -14,18 +14,17 @@
 """
 
 import argparse
-import sys
 import time
 from pathlib import Path
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT / "experiments"))
-import pwm_common as pc  # noqa: E402
+import servolab
+from servolab import Plant, examples
+from servolab.control import PI
 
-from servolab.sim import cosim  # noqa: E402
-from servolab.control import PI  # noqa: E402
+ROOT = Path(__file__).resolve().parents[1]
+MANIFEST = ROOT / "fmus" / "manifest.toml"
 
 WRAPPER = "model W\n  ServoLab.Plants.PWMDrive p(m=0.5, tau_ext=0);\nend W;\n"
 
@@ -44,14 +43,14 @@ def best_of(repeat, fn):
 
 
 def fmu_constant_m(path, stop, dt=1e-4, m=0.5):
-    with pc.Drive(path, dict(m=m)) as d:
+    with Plant.open(path, dict(m=m)) as d:
         n = int(round(stop / dt))
         y = d.sample(np.arange(1, n + 1) * dt, ["i", "w_m"])
     return y
 
 
 def bare_loop(path, stop, h=1e-3):
-    with pc.Drive(path, dict(m=0.5)) as d:
+    with Plant.open(path, dict(m=0.5)) as d:
         for k in range(1, int(round(stop / h)) + 1):
             d.step_to(k * h)
         return d.get(["w_l"])
@@ -65,14 +64,14 @@ def main(argv=None):
     ap.add_argument("--repeat", type=int, default=3)
     args = ap.parse_args(argv)
 
-    pwm = pc.fmu_path("PWMDrive")
-    avg = pc.fmu_path("AveragedDrive")
+    pwm = examples.plant_fmu("PWMDrive", MANIFEST)
+    avg = examples.plant_fmu("AveragedDrive", MANIFEST)
     stop = args.stop
 
-    t_pwm, res = best_of(args.repeat, lambda: cosim.cosimulate(pwm, speed_loop(), stop_time=stop,
+    t_pwm, res = best_of(args.repeat, lambda: servolab.cosimulate(pwm, speed_loop(), stop_time=stop,
                                                                output_interval=1e-3))
     t_bare, _ = best_of(args.repeat, lambda: bare_loop(pwm, stop))
-    t_avg, res_avg = best_of(args.repeat, lambda: cosim.cosimulate(avg, speed_loop(),
+    t_avg, res_avg = best_of(args.repeat, lambda: servolab.cosimulate(avg, speed_loop(),
                                                                    stop_time=stop,
                                                                    output_interval=1e-3))
     rtf_pwm, rtf_bare, rtf_avg = stop / t_pwm, stop / t_bare, stop / t_avg
@@ -93,7 +92,7 @@ def main(argv=None):
     print(f"PWMDrive, {stop:g} s, 20 kHz PWM, PI speed loop at 1 kHz (cosimulate): "
           f"{t_pwm:.3f} s wall -> real-time factor {rtf_pwm:.2f}x (target >= 1x, aim 5x); "
           f"final w_l = {res.samples['w_l'][-1]:.4g} rad/s")
-    print(f"PWMDrive, bare FMU2Slave loop, 1 ms doSteps, m = 0.5: {t_bare:.3f} s wall -> "
+    print(f"PWMDrive, bare Plant loop, 1 ms doSteps, m = 0.5: {t_bare:.3f} s wall -> "
           f"{rtf_bare:.2f}x real time")
     print(f"AveragedDrive, same loop: {t_avg:.4f} s wall -> real-time factor {rtf_avg:.1f}x "
           f"(target >= 50x); final w_l = {res_avg.samples['w_l'][-1]:.4g} rad/s")

@@ -118,9 +118,6 @@ def test_fixed_start_moves_to_the_representative():
     assert rep.fixed is True and rep.start == 2
 
 
-@pytest.mark.xfail(strict=True, reason="eliminate_aliases computes the differentiated variables once "
-                   "per sweep: after a = 2*b makes b differentiated, b = c in the same sweep "
-                   "eliminates b and replaces der(b) by der(c) = 0 (c has no derivative symbol)")
 def test_derivative_survives_when_an_alias_becomes_differentiated_during_a_sweep():
     # der(b) is declared but not used until a = 2*b turns der(a) into 2*der(b)
     flat, known = model(["a", "b", "c"], [a - 2 * b, b - c, der(a) + a], states=["a", "b"])

@@ -75,6 +75,8 @@ def eliminate_aliases(flat, known):
             for k in aliases:
                 aliases[k] = aliases[k].xreplace(mapping)
             aliases[target] = expr
+            if target in differentiated:    # der(target) now reads der() of its representatives
+                differentiated |= {s for s in expr.free_symbols if s in der_of}
             changed = True
     return [(variables[s], e) for s, e in aliases.items()]
 

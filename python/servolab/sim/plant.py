@@ -148,11 +148,16 @@ def _read_model_description(path):
                                  name=str(path)) from exc
 
 
+def _register_cleanup(extracted):
+    # multiprocessing workers leave through os._exit, which skips atexit, but run
+    # their finalizers; a forked child starts with none, hence the after-fork hook
+    multiprocessing.util.Finalize(None, extracted.cleanup, exitpriority=10)
+
+
 _EXTRACTED = _Extracted()
 atexit.register(_EXTRACTED.cleanup)
-# multiprocessing workers leave through os._exit, which skips atexit; their
-# finalizers with an exit priority still run
-multiprocessing.util.Finalize(None, _EXTRACTED.cleanup, exitpriority=10)
+_register_cleanup(_EXTRACTED)
+multiprocessing.util.register_after_fork(_EXTRACTED, _register_cleanup)
 
 
 # ---- logger callbacks ------------------------------------------------------------------
@@ -499,7 +504,8 @@ class Plant:
         getter = {"Real": self._fmu.getReal, "Integer": self._fmu.getInteger,
                   "Enumeration": self._fmu.getInteger, "Boolean": self._fmu.getBoolean,
                   "String": self._fmu.getString}[info.type]
-        return self._call(f"reading {name}", getter, [info.value_reference])[0]
+        value = self._call(f"reading {name}", getter, [info.value_reference])[0]
+        return bool(value) if info.type == "Boolean" else value
 
     def real_vector(self, names: Sequence[str]) -> RealVector:
         """A :class:`RealVector` over the Real variables `names`."""

@@ -1,0 +1,166 @@
+"""The plant layer (servolab.Plant): typed access, extraction once per process with
+clean-up (also in pool workers and on error paths), reset reuse, log collection,
+the model description's units and descriptions.
+
+Expected values come from the Modelica sources (declared units, descriptions,
+types) and from fresh instances run side by side, never from Plant itself.
+"""
+
+import glob
+import math
+import multiprocessing
+import os
+import shutil
+import tempfile
+
+import numpy as np
+import pytest
+
+from servolab import ConfigurationError, FMUError, Plant
+
+VOLTAGE, GATE = "ServoLab.Plants.VoltageDrive", "ServoLab.Plants.GateDrive"
+OUTPUTS = ["i", "w_m", "phi_l"]
+
+
+def extracted_dirs():
+    return set(glob.glob(os.path.join(tempfile.gettempdir(), "servolab_fmu_*")))
+
+
+def run(plant, start_values, times=(0.01, 0.02, 0.05)):
+    plant.initialize(start_values)
+    return plant.sample(times, OUTPUTS)
+
+
+def test_units_descriptions_and_types_come_from_the_model(fmu):
+    with Plant(fmu(GATE)) as plant:
+        # declared in ServoLab.Machines.DCMotor / Plants.GateDrive / SIunits
+        assert plant.info("R").unit == "Ohm" and plant.info("R").causality == "parameter"
+        assert plant.info("Kt").unit == "N.m/A"
+        assert plant.info("w_l").unit == "rad/s" and plant.info("w_l").causality == "output"
+        assert plant.info("i").description == "Armature current"
+        assert plant.info("gates").type == "Integer" and plant.info("gates").causality == "input"
+        assert plant.info("freewheeling").type == "Boolean"
+        assert plant.names("input") == ["tau_ext", "gates"]
+        assert plant.names("input", "Real") == ["tau_ext"]
+        with pytest.raises(ConfigurationError, match="'nosuch'"):
+            plant.info("nosuch")
+
+
+@pytest.mark.parametrize("name,value,message", [
+    ("gates", 1.5, "not a whole number"),
+    ("gates", 2**31, "32-bit"),
+    ("gates", -2**31 - 1, "32-bit"),
+    ("freewheeling", 2, "neither 0/False nor 1/True"),
+    ("R", "abc", "must be a number"),
+    ("R", math.nan, "finite"),
+    ("R", math.inf, "finite"),
+])
+def test_values_that_do_not_fit_the_type_are_refused(fmu, name, value, message):
+    with Plant(fmu(GATE)) as plant:
+        with pytest.raises(ConfigurationError, match=message) as info:
+            plant.initialize({name: value})
+        assert info.value.name == name and repr(name) in str(info.value)
+
+
+def test_typed_values_are_set_and_read_with_their_type(fmu):
+    with Plant.open(fmu(GATE), {"gates": 2.0, "freewheeling": 0, "R": 3}) as plant:
+        assert plant.get_value("gates") == 2 and isinstance(plant.get_value("gates"), int)
+        assert plant.get_value("freewheeling") is False
+        assert plant.get(["R"])[0] == 3.0
+        with pytest.raises(ConfigurationError, match="Integer"):
+            plant.get(["gates"])
+
+
+def test_outputs_and_states_have_no_settable_start_value(fmu):
+    with Plant(fmu(VOLTAGE)) as plant:
+        with pytest.raises(ConfigurationError, match="'w_l'.*no settable start value"):
+            plant.initialize({"w_l": 1.0})
+
+
+def test_reset_reuses_the_instance_bit_for_bit(fmu):
+    """fmi2Reset, then other parameters: equal to fresh instances run with the same ones."""
+    path = fmu(VOLTAGE)
+    with Plant(path) as reused:
+        first = run(reused, {"u": 12.0})
+        reused.reset()
+        second = run(reused, {"u": 6.0, "R": 2.5})
+        reused.reset()
+        third = run(reused, {"u": 12.0})
+    with Plant(path) as fresh:
+        expected_first = run(fresh, {"u": 12.0})
+    with Plant(path) as fresh:
+        expected_second = run(fresh, {"u": 6.0, "R": 2.5})
+    np.testing.assert_array_equal(first, expected_first)
+    np.testing.assert_array_equal(second, expected_second)
+    np.testing.assert_array_equal(third, expected_first)
+    assert not np.array_equal(first, second)
+
+
+def test_initialization_failure_is_an_fmu_error_with_the_log(fmu):
+    with Plant(fmu(VOLTAGE)) as plant:
+        with pytest.raises(FMUError) as info:
+            plant.initialize({"L": 0.0})
+    err = info.value
+    assert err.function == "fmi2EnterInitializationMode" and err.status == 3
+    assert any("inductance L" in line for line in err.log), err.log
+    assert "FMU log" in str(err) and err.time == 0.0
+
+
+def test_extracted_once_per_content(fmu, tmp_path):
+    """Two instances and a copy of the file under another name share one extraction;
+    a different FMU gets its own."""
+    path = fmu(VOLTAGE)
+    copy = tmp_path / "copy.fmu"
+    shutil.copyfile(path, copy)
+    before = extracted_dirs()
+    with Plant(path), Plant(path), Plant(copy):
+        pass
+    with Plant(fmu(GATE)):
+        pass
+    assert len(extracted_dirs() - before) <= 2
+
+
+def test_a_broken_fmu_leaves_nothing_behind(tmp_path):
+    bad = tmp_path / "bad.fmu"
+    bad.write_bytes(b"PK\x03\x04 not really a zip file")
+    before = extracted_dirs()
+    with pytest.raises(ConfigurationError, match="bad.fmu"):
+        Plant(bad)
+    with pytest.raises(ConfigurationError, match="not found"):
+        Plant(tmp_path / "missing.fmu")
+    assert extracted_dirs() == before
+
+
+def _extract_in_worker(path):
+    with Plant(path) as plant:
+        plant.initialize({"gates": 1})
+        return sorted(extracted_dirs())
+
+
+def test_pool_workers_remove_their_extractions(fmu, tmp_path):
+    """A worker (fork) inherits the parent's extraction and extracts a new FMU itself;
+    when the pool closes, the worker's directory is gone and the parent's remains."""
+    parent_path = fmu(VOLTAGE)
+    worker_path = tmp_path / "worker.fmu"
+    with open(fmu(GATE), "rb") as src:    # new content: not in the parent's cache
+        worker_path.write_bytes(src.read() + b"\0")
+    with Plant(parent_path):
+        parent_dirs = extracted_dirs()
+    before = extracted_dirs()
+    with multiprocessing.get_context("fork").Pool(1) as pool:
+        seen = pool.apply(_extract_in_worker, (str(worker_path),))
+        pool.close()
+        pool.join()
+    made_by_worker = set(seen) - before
+    assert len(made_by_worker) == 1
+    assert not any(os.path.exists(d) for d in made_by_worker)
+    assert all(os.path.exists(d) for d in parent_dirs)
+
+
+def test_free_is_idempotent_and_plant_is_a_context_manager(fmu):
+    plant = Plant.open(fmu(VOLTAGE), {"u": 1.0})
+    plant.step_to(0.01)
+    plant.free()
+    plant.free()
+    with Plant.open(fmu(VOLTAGE)) as again:
+        assert again.time == 0.0
