@@ -40,6 +40,17 @@ _MERGE_REL = 1e-9         # grid points closer than this × Ts are merged
 class CosimResult:
     """Result of :func:`cosimulate`.
 
+    Parameters
+    ----------
+    samples, trace : numpy.ndarray
+        The structured arrays described under Attributes.
+    sample_period, delay, output_interval, stop_time : float
+        The run's settings [s].
+    measured, commands : sequence of str
+        Names of the measured and command columns of `samples`.
+    log : sequence of str
+        The FMU's log messages.
+
     Attributes
     ----------
     samples : numpy.ndarray

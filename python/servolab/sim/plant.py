@@ -248,6 +248,13 @@ class RealVector:
     ``fmi2GetReal``, :meth:`write` sends it with ``fmi2SetReal``.  Made by
     :meth:`Plant.real_vector`; used in the co-simulation loop where a call per
     name would cost more than the FMU's step.
+
+    Parameters
+    ----------
+    plant : Plant
+        The instance.
+    names : sequence of str
+        Real variables.
     """
 
     def __init__(self, plant: Plant, names: Sequence[str]):
@@ -275,7 +282,13 @@ class RealVector:
         return self.values
 
     def write(self, values: Iterable[float] | None = None) -> None:
-        """Send `values` (default: :attr:`values` as it is) to the FMU."""
+        """Send values to the FMU.
+
+        Parameters
+        ----------
+        values : iterable of float, optional
+            Copied into :attr:`values` first; default: send :attr:`values` as it is.
+        """
         if values is not None:
             self.values[:] = values
         if self._n:
@@ -380,7 +393,22 @@ class Plant:
     # ---- description ---------------------------------------------------------------
 
     def info(self, name: str) -> VariableInfo:
-        """The :class:`VariableInfo` of `name`; ConfigurationError if there is none."""
+        """The :class:`VariableInfo` of a variable.
+
+        Parameters
+        ----------
+        name : str
+            The variable's name in the model description.
+
+        Returns
+        -------
+        VariableInfo
+
+        Raises
+        ------
+        ConfigurationError
+            The model has no variable `name`.
+        """
         try:
             return self.variables[name]
         except KeyError:
@@ -388,7 +416,19 @@ class Plant:
                                      name=name) from None
 
     def names(self, causality: str, type: str | None = None) -> list[str]:
-        """Names of the variables of a causality (and type), in model-description order."""
+        """Names of the variables of a causality (and type), in model-description order.
+
+        Parameters
+        ----------
+        causality : str
+            ``"parameter"``, ``"input"``, ``"output"``, ``"local"``, ...
+        type : str, optional
+            ``"Real"``, ``"Integer"``, ``"Boolean"``, ...; default: any.
+
+        Returns
+        -------
+        list of str
+        """
         return [v.name for v in self.variables.values()
                 if v.causality == causality and (type is None or v.type == type)]
 
@@ -472,23 +512,80 @@ class Plant:
     # ---- values ----------------------------------------------------------------------
 
     def set(self, name: str, value: Any) -> None:
-        """Set one variable (an input, or a start value before initialization)."""
+        """Set one variable (an input, or a start value before initialization).
+
+        Parameters
+        ----------
+        name : str
+            The variable.
+        value : float, int, bool or str
+            Converted to the variable's declared type (see the module docstring).
+
+        Raises
+        ------
+        ConfigurationError
+            Unknown name, or a value that does not fit the type.
+        FMUError
+            The FMU refused the value.
+        """
         info = self.info(name)
         self._set_typed(info, _typed(info, value), f"setting {name}")
 
     def set_values(self, values: Mapping[str, Any]) -> None:
-        """Set several variables; every value is checked before any is set."""
+        """Set several variables; every value is checked before any is set.
+
+        Parameters
+        ----------
+        values : dict of str to value
+            Variable names and values, set in this order.
+
+        Raises
+        ------
+        ConfigurationError
+            Unknown name, or a value that does not fit its type (nothing is set).
+        FMUError
+            The FMU refused a value.
+        """
         typed = [(self.info(n), v) for n, v in values.items()]
         typed = [(info, _typed(info, v)) for info, v in typed]
         for info, value in typed:
             self._set_typed(info, value, f"setting {info.name}")
 
     def typed(self, name: str, value: Any) -> float | int | bool | str:
-        """`value` converted to the declared type of `name` (ConfigurationError if it does not fit)."""
+        """A value converted to the declared type of a variable.
+
+        Parameters
+        ----------
+        name : str
+            The variable.
+        value : float, int, bool or str
+            The value to convert.
+
+        Returns
+        -------
+        float, int, bool or str
+
+        Raises
+        ------
+        ConfigurationError
+            The value does not fit: a fraction or a number beyond 32 bits for an
+            Integer, anything but 0/1 for a Boolean, a non-finite Real.
+        """
         return _typed(self.info(name), value)
 
     def get(self, names: Sequence[str]) -> np.ndarray:
-        """Current values of Real variables as a float array."""
+        """Current values of Real variables.
+
+        Parameters
+        ----------
+        names : sequence of str
+            Real variables.
+
+        Returns
+        -------
+        numpy.ndarray
+            One float per name.
+        """
         infos = [self.info(n) for n in names]
         for info in infos:
             if info.type != "Real":
@@ -499,7 +596,17 @@ class Plant:
                         dtype=float)
 
     def get_value(self, name: str) -> float | int | bool | str:
-        """Current value of one variable with its declared type."""
+        """Current value of one variable with its declared type.
+
+        Parameters
+        ----------
+        name : str
+            Any variable.
+
+        Returns
+        -------
+        float, int, bool or str
+        """
         info = self.info(name)
         getter = {"Real": self._fmu.getReal, "Integer": self._fmu.getInteger,
                   "Enumeration": self._fmu.getInteger, "Boolean": self._fmu.getBoolean,
@@ -508,13 +615,34 @@ class Plant:
         return bool(value) if info.type == "Boolean" else value
 
     def real_vector(self, names: Sequence[str]) -> RealVector:
-        """A :class:`RealVector` over the Real variables `names`."""
+        """A :class:`RealVector` over Real variables, for repeated reads or writes.
+
+        Parameters
+        ----------
+        names : sequence of str
+            Real variables.
+
+        Returns
+        -------
+        RealVector
+        """
         return RealVector(self, names)
 
     # ---- Co-Simulation ---------------------------------------------------------------
 
     def step_to(self, t: float) -> None:
-        """One ``fmi2DoStep`` from :attr:`time` to `t` (nothing if `t` is not later)."""
+        """One ``fmi2DoStep`` from :attr:`time` to `t` (nothing if `t` is not later).
+
+        Parameters
+        ----------
+        t : float
+            The communication point to step to [s].
+
+        Raises
+        ------
+        FMUError
+            The step failed (the message names the time and includes the log).
+        """
         if t > self.time:
             try:
                 self._fmu.fmi2DoStep(self._component, self.time, t - self.time, 1)
@@ -523,7 +651,20 @@ class Plant:
             self.time = t
 
     def sample(self, times: Iterable[float], names: Sequence[str]) -> np.ndarray:
-        """Step to every time in `times` (increasing); the Real `names` there, one row each."""
+        """Step to every time in `times` and read Real variables there.
+
+        Parameters
+        ----------
+        times : iterable of float
+            Increasing communication points [s]; one ``fmi2DoStep`` to each.
+        names : sequence of str
+            Real variables to read.
+
+        Returns
+        -------
+        numpy.ndarray
+            Shape ``(len(times), len(names))``.
+        """
         times = [float(t) for t in times]
         vector = self.real_vector(names)
         out = np.empty((len(times), len(names)))
@@ -537,12 +678,24 @@ class Plant:
         return self._call("fmi2GetFMUstate", self._fmu.getFMUstate), self.time
 
     def set_fmu_state(self, state: Any) -> None:
-        """``fmi2SetFMUstate``: return to a snapshot of :meth:`get_fmu_state` (and its time)."""
+        """``fmi2SetFMUstate``: return to a snapshot (and its time).
+
+        Parameters
+        ----------
+        state : object
+            A snapshot from :meth:`get_fmu_state`.
+        """
         self._call("fmi2SetFMUstate", self._fmu.setFMUstate, state[0])
         self.time = state[1]
 
     def free_fmu_state(self, state: Any) -> None:
-        """``fmi2FreeFMUstate`` of a snapshot."""
+        """``fmi2FreeFMUstate`` of a snapshot.
+
+        Parameters
+        ----------
+        state : object
+            A snapshot from :meth:`get_fmu_state`.
+        """
         self._call("fmi2FreeFMUstate", self._fmu.freeFMUstate, state[0])
 
     # ---- Model Exchange --------------------------------------------------------------
@@ -552,7 +705,13 @@ class Plant:
         return self._me_vector("reading states", self._fmu.getContinuousStates)
 
     def set_continuous_states(self, x: Sequence[float]) -> None:
-        """Set the state vector (Model Exchange)."""
+        """Set the continuous states (Model Exchange).
+
+        Parameters
+        ----------
+        x : sequence of float
+            The states, in the order of :attr:`state_names`.
+        """
         from ctypes import POINTER
 
         from fmpy.fmi2 import fmi2Real
@@ -571,13 +730,34 @@ class Plant:
         return self._me_vector("reading nominals", self._fmu.getNominalsOfContinuousStates)
 
     def set_time(self, t: float) -> None:
-        """Set the time of a Model Exchange instance."""
+        """Set the time of a Model Exchange instance.
+
+        Parameters
+        ----------
+        t : float
+            Time [s].
+        """
         self._call("setting time", self._fmu.setTime, float(t))
         self.time = float(t)
 
     def directional_derivative(self, unknowns: Sequence[str], knowns: Sequence[str],
                                seed: Sequence[float]) -> np.ndarray:
-        """``fmi2GetDirectionalDerivative`` of `unknowns` along `seed` over `knowns`."""
+        """``fmi2GetDirectionalDerivative``: the derivative of `unknowns` along a seed.
+
+        Parameters
+        ----------
+        unknowns : sequence of str
+            Derivatives or outputs whose sensitivity is wanted.
+        knowns : sequence of str
+            States or inputs the seed is applied to.
+        seed : sequence of float
+            One value per known.
+
+        Returns
+        -------
+        numpy.ndarray
+            One value per unknown.
+        """
         unknown_vr = [self.info(n).value_reference for n in unknowns]
         known_vr = [self.info(n).value_reference for n in knowns]
         return np.array(self._call("directional derivative", self._fmu.getDirectionalDerivative,
@@ -586,7 +766,19 @@ class Plant:
     # ---- internals ---------------------------------------------------------------------
 
     def error(self, exc: Exception, what: str) -> FMUError:
-        """The :class:`FMUError` of a failed FMI call (time, function, log)."""
+        """The :class:`FMUError` of a failed FMI call (time, function, log).
+
+        Parameters
+        ----------
+        exc : Exception
+            What fmpy raised.
+        what : str
+            Context appended to the message, e.g. ``" (setting inputs)"``.
+
+        Returns
+        -------
+        FMUError
+        """
         return _fmu_error(exc, self.time, self.log, what)
 
     def _call(self, what, function, *args, **kwargs):
