@@ -78,3 +78,18 @@ def test_sampling_delay_measured_phase_margin(fmu, tmp_path, experiment):
     # five points around the crossover, linear interpolation: within 0.5 deg
     assert row["phase_margin_deg_cosim"] == pytest.approx(row["phase_margin_deg_pred"], abs=0.5)
     assert np.isfinite(row["crossover_hz_pred"])
+
+
+def test_voltage_drive_step_example(fmu, tmp_path):
+    """``servolab demo``'s example: after 0.2 s (19 mechanical time constants) the joint runs at
+    the steady state of u = R i + Kt r w_l, Kt i = b w_l / r (DCMotor defaults, hand-solved)."""
+    from servolab.examples import voltage_drive_step
+
+    result = voltage_drive_step(fmu(MODEL), tmp_path, u=12.0, stop_time=0.2)
+    check_png(tmp_path / "voltage_drive_step.png")
+    header, rows = read_csv(tmp_path / "voltage_drive_step.csv")
+    assert header == ["time", "i", "w_m", "w_l", "phi_l", "tau_m"] and len(rows) == 2001
+    R, Kt, r, b = 1.9, 0.0134, 66.0, 0.01
+    w_l = 12.0 / (R * b / (r * Kt) + Kt * r)
+    assert result["w_l"][-1] == pytest.approx(w_l, rel=2e-3)
+    assert result["i"][-1] == pytest.approx(b * w_l / (r * Kt), rel=2e-3)
