@@ -1,7 +1,10 @@
 """The ``servolab`` command line."""
 
+from __future__ import annotations
+
 import argparse
 import sys
+from collections.abc import Sequence
 from pathlib import Path
 
 from .errors import ServoLabError
@@ -34,8 +37,25 @@ def _demo(args):
     print(f"wrote {Path(args.out) / 'voltage_drive_step.png'} and voltage_drive_step.csv")
 
 
-def main(argv=None):
-    """Run the command line; returns the exit status."""
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the command line; returns the exit status.
+
+    Sub-commands: ``build`` (all plants of the manifest, or one model with
+    ``--model``) and ``demo`` (build, co-simulate a VoltageDrive voltage
+    step, plot it).  A :class:`~servolab.ServoLabError` is printed as one
+    line ``servolab: error: ...`` on stderr instead of a traceback.
+
+    Parameters
+    ----------
+    argv : sequence of str, optional
+        Arguments without the program name; default ``sys.argv[1:]``.
+
+    Returns
+    -------
+    int
+        Exit status: 0 on success, 1 after a servolab error, 130 when
+        interrupted (argparse exits with 2 on bad arguments).
+    """
     parser = argparse.ArgumentParser(prog="servolab", description="Robot joint drives as Modelica FMUs.")
     sub = parser.add_subparsers(dest="command", required=True)
 

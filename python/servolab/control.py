@@ -50,9 +50,16 @@ so a plant ``P(z)`` in closed loop gives ``Y/R = C_r·P / (1 + C_y·P)`` and
 the loop gain is ``C_y·P``.
 """
 
+from __future__ import annotations
+
 import math
+from collections.abc import Callable, Mapping
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
+
+if TYPE_CHECKING:
+    import control
 
 __all__ = ["PID", "P", "PI", "PD", "Cascade", "position_velocity_cascade"]
 
@@ -101,6 +108,14 @@ class PID:
     derivative : {"measurement", "error"}
         What the derivative acts on.
 
+    Raises
+    ------
+    ValueError
+        A gain, limit or time that is not a finite number (limits may be
+        infinite), ``sample_period <= 0``, ``u_min > u_max``, an unknown
+        `form`, `anti_windup` or `derivative`, back-calculation with the
+        incremental form, ``derivative_filter < 0`` or ``tracking_time <= 0``.
+
     Examples
     --------
     >>> pd = PID(kp=20.0, ki=0.0, kd=0.4, sample_period=1e-3, setpoint=1.0,
@@ -109,10 +124,12 @@ class PID:
     {'u': 12.0}
     """
 
-    def __init__(self, kp, ki, kd, sample_period, setpoint=0.0, measurement="phi_l",
-                 command="u", u_min=-math.inf, u_max=math.inf, form="positional",
-                 anti_windup="clamping", tracking_time=None, derivative_filter=0.0,
-                 derivative="measurement"):
+    def __init__(self, kp: float, ki: float, kd: float, sample_period: float,
+                 setpoint: float | Callable[[float], float] = 0.0, measurement: str = "phi_l",
+                 command: str = "u", u_min: float = -math.inf, u_max: float = math.inf,
+                 form: str = "positional", anti_windup: str = "clamping",
+                 tracking_time: float | None = None, derivative_filter: float = 0.0,
+                 derivative: str = "measurement") -> None:
         self.kp = _finite("kp", kp)
         self.ki = _finite("ki", ki)
         self.kd = _finite("kd", kd)
@@ -163,7 +180,7 @@ class PID:
         tt = math.sqrt(Ti * Td) if Ti * Td > 0 else abs(Ti)
         return tt if tt > 0 else T
 
-    def reset(self):
+    def reset(self) -> None:
         """Clear the memories (integral, derivative, previous values)."""
         self.integral = 0.0   # I_k
         self._d = 0.0         # D_{k-1}
@@ -174,13 +191,40 @@ class PID:
         self._u_prev = 0.0
         self.output = None    # last u_k
 
-    def reference(self, t):
-        """The setpoint at time `t`."""
+    def reference(self, t: float) -> float:
+        """The setpoint at time `t`.
+
+        Parameters
+        ----------
+        t : float
+            Time [s].
+
+        Returns
+        -------
+        float
+            ``setpoint(t)`` if the setpoint is callable, else the constant.
+        """
         sp = self.setpoint
         return float(sp(t)) if callable(sp) else sp
 
-    def update(self, r, y):
-        """One sample: setpoint `r`, measurement `y` -> command u_k (float)."""
+    def update(self, r: float, y: float) -> float:
+        """One sample of the control law (see the module docstring).
+
+        Updates the memories; :attr:`output` is the returned command.
+
+        Parameters
+        ----------
+        r : float
+            Setpoint r_k (unit of the measurement, e.g. rad).
+        y : float
+            Measurement y_k.
+
+        Returns
+        -------
+        float
+            Command u_k (unit of the FMU input, e.g. V), within
+            ``[u_min, u_max]``.
+        """
         e = r - y
         x = y if self.derivative == "measurement" else -e   # D acts on -x
         x_prev = x if self._y_prev is None else self._y_prev
@@ -211,11 +255,25 @@ class PID:
         self.output = u
         return u
 
-    def __call__(self, t, y):
-        """Command ``{command: u_k}`` at the sampling instant `t` from the measurements `y`."""
+    def __call__(self, t: float, y: Mapping[str, float]) -> dict[str, float]:
+        """Command ``{command: u_k}`` at the sampling instant `t` from the measurements `y`.
+
+        Parameters
+        ----------
+        t : float
+            Sampling instant t_k [s].
+        y : mapping of str to float
+            Measurements; ``y[measurement]`` is fed back.
+
+        Returns
+        -------
+        dict of str to float
+            ``{command: u_k}``.
+        """
         return {self.command: self.update(self.reference(t), y[self.measurement])}
 
-    def transfer_function(self, kind="feedback"):
+    def transfer_function(self, kind: str = "feedback"
+                          ) -> control.TransferFunction | control.StateSpace:
         """Discrete transfer function of the unsaturated controller (``dt = T``).
 
         Parameters
@@ -235,6 +293,11 @@ class PID:
             at zero (``y_{-1} = 0``), whereas :meth:`update` starts with
             ``y_{-1} = y_0``: the two agree when ``y_0 = 0`` (``e_0 = 0`` with
             ``derivative="error"``), e.g. a plant starting at rest.
+
+        Raises
+        ------
+        ValueError
+            Unknown `kind`.
         """
         import control
 
@@ -280,18 +343,68 @@ class PID:
                 f"command={self.command!r}, form={self.form!r})")
 
 
-def P(kp, sample_period, **kwargs):
-    """Proportional controller: :class:`PID` with ``ki = kd = 0``."""
+def P(kp: float, sample_period: float, **kwargs: Any) -> PID:
+    """Proportional controller: :class:`PID` with ``ki = kd = 0``.
+
+    Parameters
+    ----------
+    kp : float
+        Proportional gain (command unit per measurement unit, e.g. V/rad).
+    sample_period : float
+        T [s].
+    **kwargs
+        Further keyword arguments of :class:`PID` (``setpoint``,
+        ``measurement``, ``command``, ``u_min``, ``u_max``, ...).
+
+    Returns
+    -------
+    PID
+    """
     return PID(kp, 0.0, 0.0, sample_period, **kwargs)
 
 
-def PI(kp, ki, sample_period, **kwargs):
-    """PI controller: :class:`PID` with ``kd = 0``."""
+def PI(kp: float, ki: float, sample_period: float, **kwargs: Any) -> PID:
+    """PI controller: :class:`PID` with ``kd = 0``.
+
+    Parameters
+    ----------
+    kp : float
+        Proportional gain.
+    ki : float
+        Integral gain [1/s] (times the proportional unit).
+    sample_period : float
+        T [s].
+    **kwargs
+        Further keyword arguments of :class:`PID` (``setpoint``,
+        ``measurement``, ``command``, ``u_min``, ``u_max``, ``anti_windup``, ...).
+
+    Returns
+    -------
+    PID
+    """
     return PID(kp, ki, 0.0, sample_period, **kwargs)
 
 
-def PD(kp, kd, sample_period, **kwargs):
-    """PD controller: :class:`PID` with ``ki = 0``."""
+def PD(kp: float, kd: float, sample_period: float, **kwargs: Any) -> PID:
+    """PD controller: :class:`PID` with ``ki = 0``.
+
+    Parameters
+    ----------
+    kp : float
+        Proportional gain.
+    kd : float
+        Derivative gain [s] (times the proportional unit).
+    sample_period : float
+        T [s].
+    **kwargs
+        Further keyword arguments of :class:`PID` (``setpoint``,
+        ``measurement``, ``command``, ``u_min``, ``u_max``,
+        ``derivative_filter``, ...).
+
+    Returns
+    -------
+    PID
+    """
     return PID(kp, 0.0, kd, sample_period, **kwargs)
 
 
@@ -316,9 +429,15 @@ class Cascade:
         label, its limits bound the velocity reference.
     inner : PID
         Velocity controller; its ``command`` is the FMU input.
+
+    Raises
+    ------
+    ValueError
+        The outer sample period is not a positive integer multiple of the
+        inner one.
     """
 
-    def __init__(self, outer, inner):
+    def __init__(self, outer: PID, inner: PID) -> None:
         ratio = outer.sample_period / inner.sample_period
         if abs(ratio - round(ratio)) > 1e-9 * ratio or round(ratio) < 1:
             raise ValueError(f"outer sample period {outer.sample_period:g} s is not an integer "
@@ -329,13 +448,29 @@ class Cascade:
         self.sample_period = inner.sample_period
         self.reset()
 
-    def reset(self):
+    def reset(self) -> None:
+        """Reset both controllers, the sample counter and ``last_reference`` (to 0)."""
         self.outer.reset()
         self.inner.reset()
         self._k = 0
         self.last_reference = 0.0
 
-    def __call__(self, t, y):
+    def __call__(self, t: float, y: Mapping[str, float]) -> dict[str, float]:
+        """Command ``{inner.command: u}`` at the sampling instant `t`.
+
+        Parameters
+        ----------
+        t : float
+            Sampling instant t_k [s].
+        y : mapping of str to float
+            Measurements; ``y[outer.measurement]`` and ``y[inner.measurement]``
+            are fed back.
+
+        Returns
+        -------
+        dict of str to float
+            ``{inner.command: u}``.
+        """
         if self._k % self.ratio == 0:
             outer = self.outer
             self.last_reference = outer.update(outer.reference(t), y[outer.measurement])
@@ -347,8 +482,10 @@ class Cascade:
         return f"Cascade(outer={self.outer!r}, inner={self.inner!r})"
 
 
-def position_velocity_cascade(setpoint=1.0, sample_period=1e-3, position="phi_l",
-                              velocity="w_l", command="u", u_max=12.0, w_max=10.0):
+def position_velocity_cascade(setpoint: float | Callable[[float], float] = 1.0,
+                              sample_period: float = 1e-3, position: str = "phi_l",
+                              velocity: str = "w_l", command: str = "u", u_max: float = 12.0,
+                              w_max: float = 10.0) -> Cascade:
     """Example cascade for the ``VoltageDrive`` plant: P position loop, PI velocity loop.
 
     Gains are tuned for the default plant (gear 66, load 2e-3 kg·m²; joint

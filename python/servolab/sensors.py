@@ -34,9 +34,16 @@ instant and to every multiple of ``output_interval``; the plant signal is
 known only at those points, and sensors interpolate it linearly in between.
 """
 
+from __future__ import annotations
+
 import math
+from collections.abc import Sequence
+from typing import TYPE_CHECKING
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
 
 __all__ = ["Sensor", "QuadratureEncoder", "AbsoluteEncoder"]
 
@@ -54,9 +61,14 @@ class Sensor:
         Prefix of the output names (``<name>.<quantity>``).
     quantities : sequence of str
         The quantities measured; ``outputs`` is ``<name>.<quantity>`` for each.
+
+    Raises
+    ------
+    ValueError
+        `signal` or `name` is not a non-empty string.
     """
 
-    def __init__(self, signal, name, quantities):
+    def __init__(self, signal: str, name: str, quantities: Sequence[str]) -> None:
         if not isinstance(signal, str) or not signal:
             raise ValueError(f"sensor signal must be a variable name, got {signal!r}")
         if not isinstance(name, str) or not name:
@@ -65,14 +77,42 @@ class Sensor:
         self.name = name
         self.outputs = tuple(f"{name}.{q}" for q in quantities)
 
-    def reset(self):
+    def reset(self) -> None:
         """Forget everything observed (called before each run)."""
 
-    def observe(self, t, values):
-        """Take the fine-trace points ``(t[i], values[i])`` in (t_{k-1}, t_k]."""
+    def observe(self, t: ArrayLike, values: ArrayLike) -> None:
+        """Take the fine-trace points ``(t[i], values[i])`` in (t_{k-1}, t_k].
 
-    def measure(self, t):
-        """``{output: value}`` at the sampling instant `t`."""
+        The base class ignores them.
+
+        Parameters
+        ----------
+        t : array_like
+            Times [s] of the points, increasing; the last is the sampling
+            instant t_k (at k = 0 the single point t_0).
+        values : array_like
+            The signal at those times (unit of the signal, e.g. rad).  Views
+            into the trace: copy what you keep.
+        """
+
+    def measure(self, t: float) -> dict[str, float]:
+        """``{output: value}`` at the sampling instant `t`.
+
+        Parameters
+        ----------
+        t : float
+            Sampling instant t_k [s], the last time observed.
+
+        Returns
+        -------
+        dict of str to float
+            A value for every name in ``outputs``.
+
+        Raises
+        ------
+        NotImplementedError
+            Always, in the base class: subclasses implement it.
+        """
         raise NotImplementedError
 
     def __repr__(self):
@@ -167,6 +207,13 @@ class QuadratureEncoder(Sensor):
         counts per sample period, ``10 · Δθ / (t_k - t_{k-1})``, where the M
         estimate's quantization (one count per period) is below 10 %.
 
+    Raises
+    ------
+    ValueError
+        `cpr` is not a positive integer, unknown `method`, a non-positive or
+        infinite `clock`, a negative `switch_speed`, a negative or non-finite
+        `noise`, or a bad `signal` or `name`.
+
     Examples
     --------
     >>> enc = QuadratureEncoder("phi_m", cpr=500, name="enc", method="dual")
@@ -176,8 +223,9 @@ class QuadratureEncoder(Sensor):
 
     METHODS = ("M", "T", "dual")
 
-    def __init__(self, signal, cpr, name, method="M", noise=0.0, seed=None, clock=None,
-                 switch_speed=None):
+    def __init__(self, signal: str, cpr: int, name: str, method: str = "M", noise: float = 0.0,
+                 seed: int | np.random.SeedSequence | None = None, clock: float | None = None,
+                 switch_speed: float | None = None) -> None:
         super().__init__(signal, name, ("count", "angle", "velocity"))
         if isinstance(cpr, bool) or int(cpr) != cpr or cpr < 1:
             raise ValueError(f"cpr must be a positive integer, got {cpr!r}")
@@ -200,7 +248,9 @@ class QuadratureEncoder(Sensor):
         self.resolution = TWO_PI / self.counts_per_rev
         self.reset()
 
-    def reset(self):
+    def reset(self) -> None:
+        """Home the counter at the next observed point, forget edges and the previous
+        sample, and re-create the noise generator from `seed`."""
         self._rng = np.random.default_rng(self.seed) if self.noise > 0 else None
         self._last_t = None      # last fine-trace point seen
         self._last_s = None      # its scaled angle phi·scale
@@ -219,7 +269,21 @@ class QuadratureEncoder(Sensor):
         self._e2, self._d2 = self._e1, self._d1
         self._e1, self._d1 = self._stamp(t), direction
 
-    def observe(self, t, values):
+    def observe(self, t: ArrayLike, values: ArrayLike) -> None:
+        """Count the edges of the fine-trace points in (t_{k-1}, t_k].
+
+        Noise (if any) is added at each point; edges are where the linear
+        interpolation of the scaled angle crosses an integer (the newest two
+        are kept for the T-method).  The first point ever seen homes the
+        counter (``floor(phi · scale)``).
+
+        Parameters
+        ----------
+        t : array_like
+            Times [s] of the points, increasing.
+        values : array_like
+            The angle [rad] at those times.
+        """
         values = np.asarray(values, dtype=float)
         t = np.asarray(t, dtype=float)
         if values.size == 0:
@@ -277,7 +341,20 @@ class QuadratureEncoder(Sensor):
             return fallback
         return self._d1 * self.resolution / interval
 
-    def measure(self, t):
+    def measure(self, t: float) -> dict[str, float]:
+        """Counter, quantized angle and velocity estimate at the sampling instant `t`.
+
+        Parameters
+        ----------
+        t : float
+            Sampling instant t_k [s], the last time observed.
+
+        Returns
+        -------
+        dict of str to float
+            ``{"<name>.count": int, "<name>.angle": rad, "<name>.velocity":
+            rad/s}`` (see the class docstring).
+        """
         count = self._count
         v_m = self._velocity_m(t)
         if self.method == "M":
@@ -322,11 +399,18 @@ class AbsoluteEncoder(Sensor):
     noise : float, optional
         Standard deviation [rad] of Gaussian noise on the angle read at each
         sampling instant.
-    seed : int, optional
+    seed : int or numpy.random.SeedSequence, optional
         Seed of the noise generator (re-created at :meth:`reset`).
+
+    Raises
+    ------
+    ValueError
+        `bits` is not an integer in [1, 48], a negative or non-finite
+        `noise`, or a bad `signal` or `name`.
     """
 
-    def __init__(self, signal, bits, name, noise=0.0, seed=None):
+    def __init__(self, signal: str, bits: int, name: str, noise: float = 0.0,
+                 seed: int | np.random.SeedSequence | None = None) -> None:
         super().__init__(signal, name, ("count", "angle"))
         if isinstance(bits, bool) or int(bits) != bits or not 1 <= bits <= 48:
             raise ValueError(f"bits must be an integer in [1, 48], got {bits!r}")
@@ -338,15 +422,38 @@ class AbsoluteEncoder(Sensor):
         self.resolution = TWO_PI / self.counts_per_rev
         self.reset()
 
-    def reset(self):
+    def reset(self) -> None:
+        """Forget the last angle and re-create the noise generator from `seed`."""
         self._rng = np.random.default_rng(self.seed) if self.noise > 0 else None
         self._value = None
 
-    def observe(self, t, values):
+    def observe(self, t: ArrayLike, values: ArrayLike) -> None:
+        """Keep the last angle of the fine-trace points (the one at t_k).
+
+        Parameters
+        ----------
+        t : array_like
+            Times [s] of the points (unused: the last point is at t_k).
+        values : array_like
+            The angle [rad] at those times.
+        """
         if len(values):
             self._value = float(values[-1])
 
-    def measure(self, t):
+    def measure(self, t: float) -> dict[str, float]:
+        """Count and angle at the sampling instant `t`, noise added if any.
+
+        Parameters
+        ----------
+        t : float
+            Sampling instant t_k [s], the last time observed.
+
+        Returns
+        -------
+        dict of str to float
+            ``{"<name>.count": int in [0, 2**bits), "<name>.angle": rad in
+            [0, 2π)}``.
+        """
         phi = self._value
         if self._rng is not None:
             phi += self.noise * self._rng.standard_normal()

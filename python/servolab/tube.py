@@ -7,15 +7,24 @@ when the event is located a little differently; the vertical margin scales
 with the signal.
 """
 
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
 import numpy as np
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
 
 __all__ = ["tube_check", "TubeResult"]
 
 
 class TubeResult:
-    """Outcome of :func:`tube_check`.
+    """Outcome of :func:`tube_check`; true if the check passed.
 
-    Attributes
+    The parameters are kept as attributes of the same names.
+
+    Parameters
     ----------
     ok : bool
         True if every result sample lies inside the tube.
@@ -27,7 +36,8 @@ class TubeResult:
         Largest ``|result - reference| / max|reference|`` at the samples.
     """
 
-    def __init__(self, ok, max_violation, worst_time, max_relative_error):
+    def __init__(self, ok: bool, max_violation: float, worst_time: float,
+                 max_relative_error: float) -> None:
         self.ok = ok
         self.max_violation = max_violation
         self.worst_time = worst_time
@@ -41,23 +51,32 @@ class TubeResult:
                 f"worst_time={self.worst_time:.6g}, max_relative_error={self.max_relative_error:.3g})")
 
 
-def tube_check(t_ref, y_ref, t, y, rel=0.002, abs_floor=1e-12):
+def tube_check(t_ref: ArrayLike, y_ref: ArrayLike, t: ArrayLike, y: ArrayLike, rel: float = 0.002,
+               abs_floor: float = 1e-12) -> TubeResult:
     """Check that the trace (t, y) lies in the tube around (t_ref, y_ref).
 
     Parameters
     ----------
     t_ref, y_ref : array_like
-        Reference trace, times increasing.
+        Reference trace, times [s] increasing (values in any unit).
     t, y : array_like
         Result trace; it is interpolated linearly onto ``t_ref``.
-    rel : float
+    rel : float, default 0.002
         Relative tube size (0.002 as in MSL regression tests).
-    abs_floor : float
-        Smallest vertical margin, for references that are identically 0.
+    abs_floor : float, default 1e-12
+        Smallest scale ``max|reference|`` (unit of `y_ref`), for references
+        that are identically 0.
 
     Returns
     -------
     TubeResult
+        Not ok (with an infinite violation at the first bad time) if `y`
+        holds a NaN or an infinity.
+
+    Raises
+    ------
+    ValueError
+        A trace's times and values differ in shape.
     """
     t_ref = np.asarray(t_ref, dtype=float)
     y_ref = np.asarray(y_ref, dtype=float)

@@ -18,11 +18,15 @@ past inputs become states; the result is a plain ``control.StateSpace`` with
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 import numpy as np
 from scipy.linalg import expm
 
 from ..errors import AnalysisError
+
+if TYPE_CHECKING:
+    import control
 
 __all__ = ["discretize"]
 
@@ -55,17 +59,20 @@ def _split_delay(sample_period, delay):
     return m, delta
 
 
-def discretize(plant, sample_period, delay=0.0):
+def discretize(plant: control.StateSpace | control.TransferFunction, sample_period: float,
+               delay: float = 0.0) -> control.StateSpace:
     """Exact discrete model of a continuous plant under ZOH with computation delay.
 
     Parameters
     ----------
     plant : control.StateSpace or control.TransferFunction
-        Continuous-time plant (e.g. from :func:`linearize`).
+        Continuous-time plant (e.g. from :func:`linearize`); any number of
+        inputs and outputs.
     sample_period : float
-        Ts [s].
-    delay : float
-        Computation delay d >= 0: ``u[k]`` is applied at ``t_k + d``.
+        Sample period Ts [s], > 0.
+    delay : float, default 0.0
+        Computation delay d >= 0 [s]: ``u[k]`` is applied at ``t_k + d``.
+        Any value, also longer than one period.
 
     Returns
     -------
@@ -74,6 +81,12 @@ def discretize(plant, sample_period, delay=0.0):
         before ``u[k]`` acts), states ``[x, u[k-m-1] (if delta>0 or D!=0),
         u[k-m], ..., u[k-1]]``, no direct feedthrough.  Exact (up to the matrix
         exponential) for any d, integer multiple of Ts or not.
+
+    Raises
+    ------
+    AnalysisError
+        The plant is not continuous-time, `sample_period` is not positive
+        and finite, or `delay` is negative or not finite.
     """
     import control
 

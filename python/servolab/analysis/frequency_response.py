@@ -3,18 +3,41 @@
 from __future__ import annotations
 
 import math
+import os
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from ..errors import AnalysisError
 
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
+
 __all__ = ["sine_fit", "FrequencyResponse", "measure_frequency_response"]
 
 
-def sine_fit(t, y, frequency):
-    """Least-squares fit ``y ~ c + Re(X exp(j 2 pi f t))``; returns the complex amplitude X
-    (``|X|`` amplitude, ``angle(X)`` phase of a cosine) and the rms residual."""
+def sine_fit(t: ArrayLike, y: ArrayLike, frequency: float) -> tuple[complex, float]:
+    """Least-squares fit ``y ~ c + Re(X exp(j 2 pi f t))`` of a sine with an offset.
+
+    Parameters
+    ----------
+    t : array_like
+        Sample times [s].
+    y : array_like
+        Samples (same length as `t`), in any unit.
+    frequency : float
+        Frequency f [Hz] of the fitted sine.
+
+    Returns
+    -------
+    X : complex
+        Complex amplitude: ``|X|`` is the amplitude (unit of `y`),
+        ``angle(X)`` the phase [rad] of a cosine.
+    residual : float
+        Root-mean-square residual of the fit (unit of `y`).
+    """
     t = np.asarray(t, dtype=float)
     y = np.asarray(y, dtype=float)
     w = 2 * np.pi * float(frequency)
@@ -31,7 +54,28 @@ class FrequencyResponse:
     ``closed_loop``: reference -> measured output; ``loop_gain``: ``-c/u``
     with c the controller's command and u the command plus the injection.
     Complex values in ``*_complex``; ``residual``: worst relative rms residual
-    of the sine fits per frequency.
+    of the sine fits per frequency.  Entries not measured (see `mode` of
+    :func:`measure_frequency_response`) are NaN.
+
+    Attributes
+    ----------
+    frequency : numpy.ndarray
+        Frequencies [Hz].
+    closed_loop_mag : numpy.ndarray
+        ``|T|`` of the closed loop, reference -> measured output (absolute).
+    closed_loop_phase : numpy.ndarray
+        Phase of T [deg], unwrapped over the frequencies.
+    loop_gain_mag : numpy.ndarray
+        ``|L|`` of the loop gain ``-c/u`` (absolute).
+    loop_gain_phase : numpy.ndarray
+        Phase of L [deg], unwrapped over the frequencies.
+    closed_loop_complex : numpy.ndarray
+        T as complex numbers.
+    loop_gain_complex : numpy.ndarray
+        L as complex numbers.
+    residual : numpy.ndarray
+        Worst rms residual of the sine fits relative to the fitted amplitude,
+        per frequency.
     """
 
     frequency: np.ndarray
@@ -84,11 +128,15 @@ def _default_set_reference(controller, value):
                         f"{controller!r}; pass set_reference=")
 
 
-def measure_frequency_response(fmu, controller, frequencies, *, measured, command,
-                               mode="both", reference_amplitude=0.01,
-                               injection_amplitude=0.1, settle_time=0.1, periods=4,
-                               min_samples=200, delay=0.0, start_values=None, sensors=(),
-                               set_reference=None, output_interval=None):
+def measure_frequency_response(fmu: str | os.PathLike[str], controller: Any,
+                               frequencies: ArrayLike, *, measured: str, command: str,
+                               mode: str = "both", reference_amplitude: float = 0.01,
+                               injection_amplitude: float = 0.1, settle_time: float = 0.1,
+                               periods: int = 4, min_samples: int = 200, delay: float = 0.0,
+                               start_values: Mapping[str, Any] | None = None,
+                               sensors: Sequence[Any] = (),
+                               set_reference: Callable[[Any, float], None] | None = None,
+                               output_interval: float | None = None) -> FrequencyResponse:
     """Frequency response of a sampled loop measured by co-simulation.
 
     For every frequency f one co-simulation runs (:func:`servolab.cosimulate`):
@@ -101,22 +149,58 @@ def measure_frequency_response(fmu, controller, frequencies, *, measured, comman
 
     Parameters
     ----------
+    fmu : str or pathlib.Path
+        FMI 2.0 Co-Simulation FMU of the plant.
+    controller : object
+        Controller as for :func:`servolab.cosimulate` (``sample_period`` [s],
+        ``controller(t, y) -> {input: value}``, optional ``reset()``); it is
+        reset after every frequency.
+    frequencies : array_like
+        Frequencies f [Hz], each in ``(0, 1/(2 Ts))``.
     measured : str
         Name (in ``result.samples``) of the fed-back measurement.
     command : str
         FMU input the controller drives.
-    mode : {"both", "closed_loop", "loop_gain"}
+    mode : {"both", "closed_loop", "loop_gain"}, default "both"
         "both": two separate runs per frequency (reference only, injection only).
+    reference_amplitude : float, default 0.01
+        Amplitude of the sinusoidal reference (unit of `measured`, e.g. rad).
+    injection_amplitude : float, default 0.1
+        Amplitude of the sine added to the command (unit of `command`, e.g. V).
+    settle_time : float, default 0.1
+        Time [s] discarded before fitting (at least two periods are).
+    periods : int, default 4
+        Minimum number of whole periods fitted.
+    min_samples : int, default 200
+        Minimum number of samples fitted (more periods are used if needed).
+    delay : float, default 0.0
+        Computation delay [s] of the runs (see :func:`servolab.cosimulate`).
+    start_values : dict, optional
+        Start values of parameters, inputs or states set before
+        initialization of every run.
+    sensors : sequence of Sensor, default ()
+        Sensors of the runs (see :mod:`servolab.sensors`).
     set_reference : callable(controller, value), optional
         How to set the reference; default sets ``controller.setpoint``
         (restored after each run).
     output_interval : float, optional
-        Fine trace spacing of the runs; default the sample period (only the
+        Fine trace spacing [s] of the runs; default the sample period (only the
         samples are used).
 
     Returns
     -------
     FrequencyResponse
+        Closed loop and/or loop gain at `frequencies`; what `mode` does not
+        measure is NaN.
+
+    Raises
+    ------
+    AnalysisError
+        Unknown `mode`, a frequency outside ``(0, Nyquist)``, or a controller
+        whose reference cannot be set (no ``setpoint`` or ``reference`` and no
+        `set_reference`).
+    ConfigurationError, CosimulationError
+        From :func:`servolab.cosimulate` when a run cannot start or fails.
     """
     from ..sim import cosim
 

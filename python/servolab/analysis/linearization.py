@@ -2,16 +2,25 @@
 
 from __future__ import annotations
 
+import os
+from collections.abc import Mapping, Sequence
+from typing import TYPE_CHECKING, Any
+
 import numpy as np
 
 from ..errors import AnalysisError, ConfigurationError, FMUError
 from ..sim.plant import Plant
 
+if TYPE_CHECKING:
+    import control
+
 __all__ = ["linearize"]
 
 
-def linearize(fmu, inputs, outputs, operating_point=None, *, start_values=None, time=0.0,
-              method="auto", rel_step=1e-6):
+def linearize(fmu: str | os.PathLike[str], inputs: Sequence[str], outputs: Sequence[str],
+              operating_point: Mapping[str, Any] | None = None, *,
+              start_values: Mapping[str, Any] | None = None, time: float = 0.0,
+              method: str = "auto", rel_step: float = 1e-6) -> control.StateSpace:
     """Linear state-space model of an FMU around an operating point.
 
     Uses the Model Exchange interface (a :class:`~servolab.Plant`): the states
@@ -34,16 +43,29 @@ def linearize(fmu, inputs, outputs, operating_point=None, *, start_values=None, 
         set before initialization.  Default: the FMU's initial state.
     start_values : dict, optional
         More parameters / start values set before initialization.
-    time : float
-        Time of the operating point.
-    method : {"auto", "directional", "central"}
-    rel_step : float
+    time : float, default 0.0
+        Time [s] of the operating point.
+    method : {"auto", "directional", "central"}, default "auto"
+        ``"directional"``: ``fmi2GetDirectionalDerivative`` (the FMU must
+        provide it); ``"central"``: central differences; ``"auto"``: the
+        former when the FMU provides it, else the latter.
+    rel_step : float, default 1e-6
         Relative perturbation for central differences.
 
     Returns
     -------
     control.StateSpace
         Continuous, with input, output and state names.
+
+    Raises
+    ------
+    AnalysisError
+        Unknown `method`; an unknown or non-Real variable, an input name that
+        is not an FMU input, an unknown operating-point or start-value name;
+        ``method="directional"`` on an FMU without directional derivatives; or
+        the FMU cannot be opened or initialized (the
+        :class:`~servolab.ConfigurationError` or :class:`~servolab.FMUError`
+        is chained).
     """
     import control
 

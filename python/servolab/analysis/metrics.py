@@ -8,11 +8,16 @@ one outside the band), so both agree on the same data.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import asdict, dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from ..errors import AnalysisError
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
 
 __all__ = ["StepMetrics", "step_metrics"]
 
@@ -28,6 +33,30 @@ class StepMetrics:
     sample is outside; ``overshoot``: peak above the final value in % of it;
     ``steady_state_error``: ``reference - final_value`` (NaN without a
     reference).  Everything is measured from ``initial_value``.
+
+    Attributes
+    ----------
+    rise_time : float
+        Rise time [s] between the two ``rise_limits`` fractions of the final
+        value; NaN if a limit is never reached.
+    settling_time : float
+        Time [s] of the first sample after the last one outside the
+        ``settling_threshold`` band; NaN if the last sample is outside.
+    overshoot : float
+        Peak beyond the final value, in % of the step (0 if none).
+    undershoot : float
+        Largest excursion opposite to the step, in % of the step (0 if none).
+    peak : float
+        Largest ``|y - initial_value|`` (unit of the response).
+    peak_time : float
+        Time [s] of `peak`.
+    settling_min, settling_max : float
+        Smallest and largest value from the first sample at or beyond
+        ``rise_limits[1]`` on (bounded by the final value).
+    final_value : float
+        Steady-state value used (unit of the response).
+    steady_state_error : float
+        ``reference - final_value``; NaN without a reference.
     """
 
     rise_time: float
@@ -41,28 +70,39 @@ class StepMetrics:
     final_value: float
     steady_state_error: float
 
-    def as_dict(self):
+    def as_dict(self) -> dict[str, float]:
+        """The characteristics as a dictionary.
+
+        Returns
+        -------
+        dict of str to float
+            ``{field name: value}`` in the order of the fields, e.g.
+            ``{"rise_time": ..., "settling_time": ..., ...}``.
+        """
         return asdict(self)
 
 
-def step_metrics(t, y, reference=None, *, initial_value=0.0, final_value=None,
-                 settling_threshold=0.02, rise_limits=(0.1, 0.9)):
+def step_metrics(t: ArrayLike, y: ArrayLike, reference: float | None = None, *,
+                 initial_value: float = 0.0, final_value: float | None = None,
+                 settling_threshold: float = 0.02,
+                 rise_limits: Sequence[float] = (0.1, 0.9)) -> StepMetrics:
     """Rise time, overshoot, settling time and steady-state error of a step response.
 
     Parameters
     ----------
     t, y : array_like
-        Times and response (same length).
+        Times [s] and response (same length; the response in any unit, e.g.
+        rad).
     reference : float, optional
         The commanded final value; gives ``steady_state_error = reference - final_value``.
-    initial_value : float
+    initial_value : float, default 0.0
         Value before the step; all characteristics are of ``y - initial_value``.
     final_value : float, optional
         Steady-state value; default the last sample of `y`.
-    settling_threshold : float
+    settling_threshold : float, default 0.02
         Relative band for the settling time (``control.step_info``'s
-        ``SettlingTimeThreshold``, default 0.02).
-    rise_limits : (float, float)
+        ``SettlingTimeThreshold``).
+    rise_limits : (float, float), default (0.1, 0.9)
         Fractions of the final value for the rise time (``RiseTimeLimits``).
 
     Returns
@@ -70,7 +110,13 @@ def step_metrics(t, y, reference=None, *, initial_value=0.0, final_value=None,
     StepMetrics
         Consistent with ``control.step_info(y - initial_value, t,
         yfinal=final_value - initial_value)``.  If the response never reaches
-        a rise limit, that time is NaN.
+        a rise limit, that time is NaN.  If the step is zero or not finite, all
+        characteristics but `final_value` and `steady_state_error` are NaN.
+
+    Raises
+    ------
+    AnalysisError
+        `t` and `y` differ in length or are empty.
     """
     t = np.asarray(t, dtype=float).ravel()
     y = np.asarray(y, dtype=float).ravel()

@@ -12,11 +12,16 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from ..errors import AnalysisError
 from .discretization import discretize
+
+if TYPE_CHECKING:
+    import control
+    from numpy.typing import ArrayLike
 
 __all__ = ["controller_state_space", "controller_parts", "LoopPrediction", "predict_loop",
            "predict_step", "evaluate_frequency_response"]
@@ -34,15 +39,9 @@ def _controller_object(controller):
     return obj
 
 
-def controller_state_space(controller, sample_period=None):
+def controller_state_space(controller: Any,
+                           sample_period: float | None = None) -> control.StateSpace:
     """The controller as one minimal discrete state space from ``(r, y)`` to ``u``.
-
-    `controller` is an object with ``transfer_function()`` (servolab.control
-    controllers: ``transfer_function(kind="both")`` is used when accepted, so
-    derivative on measurement is honoured), a discrete ``control`` LTI
-    system, or a pair ``(K_r, K_y)`` meaning ``u = K_r r + K_y y``.  A SISO
-    system ``K`` is error feedback ``u = K (r - y)``, i.e. ``(K, -K)``; a
-    system with two inputs is read as inputs ``(r, y)``.
 
     Transfer functions are put over a common denominator (the larger one when
     it contains the other) and realized in observable canonical form; the
@@ -50,6 +49,31 @@ def controller_state_space(controller, sample_period=None):
     shared by both channels (a PID's integrator) appears once in the loop --
     a non-minimal realization would leave an uncancelled closed-loop pole at
     ``z = 1``.
+
+    Parameters
+    ----------
+    controller : object, control.LTI or (control.LTI, control.LTI)
+        An object with ``transfer_function()`` (servolab.control
+        controllers: ``transfer_function(kind="both")`` is used when accepted, so
+        derivative on measurement is honoured), a discrete ``control`` LTI
+        system, or a pair ``(K_r, K_y)`` meaning ``u = K_r r + K_y y``.  A SISO
+        system ``K`` is error feedback ``u = K (r - y)``, i.e. ``(K, -K)``; a
+        system with two inputs is read as inputs ``(r, y)``.
+    sample_period : float, optional
+        Sample period Ts [s] of the loop: checked against the controller's
+        ``dt``, and used as ``dt`` when the controller's is unspecified.
+
+    Returns
+    -------
+    control.StateSpace
+        Discrete, inputs ``"r"``, ``"y"``, output ``"u"``, minimal.
+
+    Raises
+    ------
+    AnalysisError
+        No transfer function can be read from `controller` (a pair not of two
+        LTI systems, not one output and one or two inputs, not proper), it is
+        continuous-time, or its sample period differs from `sample_period`.
     """
     import control
 
@@ -82,9 +106,28 @@ def controller_state_space(controller, sample_period=None):
     return control.ss(A, B, C, D, dt, inputs=["r", "y"], outputs=["u"])
 
 
-def controller_parts(controller, sample_period=None):
-    """(K_r, K_y): the two channels of ``u = K_r(z) r + K_y(z) y`` (state spaces
-    sharing the states of :func:`controller_state_space`)."""
+def controller_parts(controller: Any, sample_period: float | None = None
+                     ) -> tuple[control.StateSpace, control.StateSpace]:
+    """The two channels of ``u = K_r(z) r + K_y(z) y``.
+
+    Parameters
+    ----------
+    controller : object, control.LTI or (control.LTI, control.LTI)
+        See :func:`controller_state_space`.
+    sample_period : float, optional
+        Sample period Ts [s]; see :func:`controller_state_space`.
+
+    Returns
+    -------
+    K_r, K_y : control.StateSpace
+        Reference and measurement channels, state spaces sharing the states
+        of :func:`controller_state_space`.
+
+    Raises
+    ------
+    AnalysisError
+        As :func:`controller_state_space`.
+    """
     K = controller_state_space(controller, sample_period)
     return K[0, 0], K[0, 1]
 
@@ -180,6 +223,23 @@ class LoopPrediction:
     (outputs ``"y"``, ``"u"``); ``loop_gain``: ``L = -K_y P``, broken at the
     plant input (what an injection at the command measures as ``-c/u``);
     ``sensitivity``: ``1/(1+L)``.
+
+    Attributes
+    ----------
+    sample_period : float
+        Ts [s].
+    delay : float
+        Computation delay [s].
+    plant : control.StateSpace
+        Discretized plant u[k] -> y[k] (:func:`discretize`).
+    Kr, Ky : control.StateSpace
+        Controller channels from r and from y (:func:`controller_parts`).
+    closed_loop : control.StateSpace
+        r[k] -> [y[k], u[k]], outputs ``"y"``, ``"u"``.
+    loop_gain : control.StateSpace
+        ``L = -K_y P``, broken at the plant input.
+    sensitivity : control.StateSpace, optional
+        ``1/(1+L)``.
     """
 
     sample_period: float
@@ -192,17 +252,30 @@ class LoopPrediction:
     sensitivity: object = field(repr=False, default=None)
 
     @property
-    def poles(self):
+    def poles(self) -> np.ndarray:
+        """Closed-loop poles (eigenvalues of ``closed_loop.A``, in the z-plane)."""
         return np.linalg.eigvals(np.atleast_2d(self.closed_loop.A)) \
             if self.closed_loop.nstates else np.zeros(0)
 
     @property
-    def stable(self):
+    def stable(self) -> bool:
+        """True if every closed-loop pole lies strictly inside the unit circle."""
         return bool(np.all(np.abs(self.poles) < 1.0))
 
-    def margins(self):
-        """(gain margin, phase margin [deg], gm crossover, pm crossover [rad/s]) of the loop
-        gain (``control.stability_margins``)."""
+    def margins(self) -> tuple[float, float, float, float]:
+        """Stability margins of the loop gain (``control.stability_margins``).
+
+        Returns
+        -------
+        gain_margin : float
+            Gain margin (absolute, not dB); inf if the phase never crosses -180°.
+        phase_margin : float
+            Phase margin [deg]; inf if the gain never crosses 1.
+        gm_crossover : float
+            Phase crossover frequency [rad/s] (where the gain margin is read).
+        pm_crossover : float
+            Gain crossover frequency [rad/s] (where the phase margin is read).
+        """
         import warnings
 
         import control
@@ -212,21 +285,34 @@ class LoopPrediction:
         return float(gm), float(pm), float(wpc), float(wgc)
 
 
-def predict_loop(plant, controller, sample_period, delay=0.0, output=None, input=None):
+def predict_loop(plant: control.StateSpace | control.TransferFunction, controller: Any,
+                 sample_period: float, delay: float = 0.0, output: str | None = None,
+                 input: str | None = None) -> LoopPrediction:
     """Predicted sampled loop of a continuous plant and a discrete controller.
 
     Parameters
     ----------
-    plant : control.StateSpace
+    plant : control.StateSpace or control.TransferFunction
         Continuous plant; if it has several inputs/outputs, `input` and
         `output` select the command and the measured signal by name.
-    controller : see :func:`controller_state_space`
+    controller : object, control.LTI or (control.LTI, control.LTI)
+        See :func:`controller_state_space`.
     sample_period, delay : float
-        Ts and the computation delay (any d >= 0, exact).
+        Ts [s] and the computation delay [s] (any d >= 0, exact; default 0).
+    output : str, optional
+        Name of the plant output fed back; default the first.
+    input : str, optional
+        Name of the plant input the controller drives; default the first.
 
     Returns
     -------
     LoopPrediction
+
+    Raises
+    ------
+    AnalysisError
+        The selected plant is not SISO, or from :func:`discretize` and
+        :func:`controller_state_space`.
     """
     import control
 
@@ -257,10 +343,32 @@ def predict_loop(plant, controller, sample_period, delay=0.0, output=None, input
     return LoopPrediction(Ts, float(delay), P, Kr, Ky, T, Lg, S)
 
 
-def predict_step(prediction, n_samples, step=1.0, initial=0.0):
-    """Predicted step response at the samples: ``(t, y, u)`` with ``t[k] = k*Ts``
-    (k = 0 .. n_samples-1) for the reference ``r[k] = step`` from rest, offset by
-    `initial` (the model is linear: ``y = initial + step*h``).
+def predict_step(prediction: LoopPrediction, n_samples: int, step: float = 1.0,
+                 initial: float = 0.0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Predicted step response at the samples, from rest.
+
+    The reference is ``r[k] = step``; the model is linear, so
+    ``y = initial + step*h`` with h the unit step response.
+
+    Parameters
+    ----------
+    prediction : LoopPrediction
+        From :func:`predict_loop`.
+    n_samples : int
+        Number of samples, k = 0 .. n_samples-1.
+    step : float, default 1.0
+        Height of the reference step (unit of the measurement, e.g. rad).
+    initial : float, default 0.0
+        Offset added to the predicted output `y` (not to `u`).
+
+    Returns
+    -------
+    t : numpy.ndarray
+        Sampling instants ``t[k] = k*Ts`` [s].
+    y : numpy.ndarray
+        Predicted measurement ``y[k]``.
+    u : numpy.ndarray
+        Predicted command ``u[k]`` (unit of the plant input, e.g. V).
     """
     import control
 
@@ -272,10 +380,30 @@ def predict_step(prediction, n_samples, step=1.0, initial=0.0):
     return t, initial + yout[0], yout[1]
 
 
-def evaluate_frequency_response(sys, frequencies, unwrap=True):
+def evaluate_frequency_response(sys: control.LTI, frequencies: ArrayLike, unwrap: bool = True
+                                ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Magnitude (absolute) and phase [deg] of a SISO LTI system at frequencies [Hz].
 
-    Discrete systems are evaluated at ``z = exp(j 2 pi f dt)``.
+    Discrete systems are evaluated at ``z = exp(j 2 pi f dt)``, continuous
+    ones at ``s = j 2 pi f``.
+
+    Parameters
+    ----------
+    sys : control.LTI
+        SISO system, continuous or discrete.
+    frequencies : array_like
+        Frequencies f [Hz].
+    unwrap : bool, default True
+        Unwrap the phase over the frequencies (else in (-180, 180]).
+
+    Returns
+    -------
+    magnitude : numpy.ndarray
+        ``|H|`` (absolute).
+    phase : numpy.ndarray
+        ``angle(H)`` [deg].
+    response : numpy.ndarray
+        H as complex numbers.
     """
     import control
 
