@@ -2,17 +2,40 @@
 
 import xml.etree.ElementTree as ET
 
-__all__ = ["LOG_CATEGORIES", "model_description_xml"]
+__all__ = ["LOG_CATEGORIES", "log_categories_c", "model_description_xml"]
 
-#: Log categories of the runtime (runtime/fmi2.c uses the same names).
-LOG_CATEGORIES = {
-    "logEvents": "Events: relations changing, time and state events",
-    "logSingularLinearSystems": "Singular linear systems",
-    "logNonlinearSystems": "Nonlinear systems",
-    "logStatusWarning": "Warnings",
-    "logStatusError": "Errors",
-    "logAll": "Everything",
-}
+#: The log categories of the runtime, defined here only: FMI name, the C
+#: enumerator runtime/fmi2.c uses, description.  modelDescription.xml lists
+#: them and :func:`log_categories_c` generates the C side (``config.h``).
+_LOG_CATEGORY_TABLE = (
+    ("logEvents", "LOG_EVENTS", "Events: relations changing, time and state events"),
+    ("logSingularLinearSystems", "LOG_SINGULAR", "Singular linear systems"),
+    ("logNonlinearSystems", "LOG_NONLINEAR", "Nonlinear systems"),
+    ("logStatusWarning", "LOG_WARNING", "Warnings"),
+    ("logStatusError", "LOG_ERROR", "Errors"),
+    ("logAll", "LOG_ALL", "Everything"),
+)
+
+#: Log categories of the runtime: FMI name -> description.
+LOG_CATEGORIES = {name: text for name, _, text in _LOG_CATEGORY_TABLE}
+
+
+def log_categories_c():
+    """The C definition of the log categories, for ``config.h``.
+
+    Returns
+    -------
+    list of str
+        Lines defining the X-macro ``SL_LOG_CATEGORIES(X)`` with one
+        ``X(enumerator, "fmiName")`` per category, in the order of
+        :data:`LOG_CATEGORIES`; runtime/fmi2.c builds its enum and name table
+        from it.
+    """
+    lines = ["/* FMI log categories (servolab.compiler.model_description.LOG_CATEGORIES) */",
+             "#define SL_LOG_CATEGORIES(X) \\"]
+    entries = [f'    X({cid}, "{name}")' for name, cid, _ in _LOG_CATEGORY_TABLE]
+    lines += [entry + " \\" for entry in entries[:-1]] + entries[-1:]
+    return lines
 
 
 def _fmt(x):

@@ -112,7 +112,22 @@ def _find_compiler():
 
 
 def generate_sources(model):
-    """Return ({file name: text}, guid) of the C sources of `model`."""
+    """The C sources of `model` and its GUID.
+
+    Parameters
+    ----------
+    model : CompiledModel
+
+    Returns
+    -------
+    files : dict
+        File name -> text: the fixed runtime, the FMI headers, the generated
+        ``model.c`` and ``config.h``.
+    guid : str
+        A hash of all of them (``config.h`` with a placeholder for the GUID
+        itself), so that identical sources give identical FMUs and any change
+        a new GUID.
+    """
     files = {}
     headers_dir = _fmi_headers_dir()
     for name in _RUNTIME_SOURCES + _RUNTIME_HEADERS:
@@ -120,6 +135,8 @@ def generate_sources(model):
     for name in _FMI_HEADERS:
         files[name] = (headers_dir / name).read_text()
     files["model.c"] = generate_model_c(model)
+    # config.h is hashed too, with a placeholder where the GUID goes
+    files["config.h"] = generate_config_h(model, "{GUID}")
     digest = hashlib.sha256()
     for name in sorted(files):
         digest.update(name.encode() + b"\0" + files[name].encode() + b"\0")

@@ -10,9 +10,9 @@
  * Relations in if-expressions (not under noEvent) are frozen between events in
  * `rel`: relation k is evaluated from the variables only by
  * model_update_relations(), which the runtime calls at initialization and at
- * every event; in between, model_evaluate() reads rel[k] and reports the
- * continuous event indicator z[k] (whose sign change signals that relation k
- * would change).
+ * every event; in between, model_evaluate() reads rel[k] and
+ * model_event_indicators() reports the continuous event indicator z[k] (whose
+ * sign change signals that relation k would change).
  */
 #ifndef SERVOLAB_MODEL_H
 #define SERVOLAB_MODEL_H
@@ -34,6 +34,15 @@
 #endif
 #ifndef NLP
 #define NLP 0 /* pivot indices of their LU factors (n each) */
+#endif
+
+/* Symbols shared between the runtime's and the generated C files but not
+ * part of the FMI API: hidden from the shared library's dynamic symbol
+ * table whatever the compiler flags (the FMU exports only fmi2* functions). */
+#if (defined(__GNUC__) || defined(__clang__)) && !defined(_WIN32) && !defined(__CYGWIN__)
+#define SL_INTERNAL __attribute__((visibility("hidden")))
+#else
+#define SL_INTERNAL
 #endif
 
 /* Keep arrays non-empty so models without states or events compile. */
@@ -77,15 +86,15 @@ typedef struct SLModel {
 } SLModel;
 
 /* Tables generated in model.c */
-extern const unsigned int sl_state_vr[SL_DIM(NX)];      /* value reference of each state x[i] */
-extern const unsigned int sl_derivative_vr[SL_DIM(NX)]; /* value reference of der(x[i]) */
-extern const unsigned char sl_var_type[SL_DIM(NR)];     /* SLType of r[vr] */
-extern const unsigned char sl_var_causality[SL_DIM(NR)];/* SLCausality of r[vr] */
-extern const char *const sl_var_name[SL_DIM(NR)];       /* Modelica name of r[vr], for messages */
+SL_INTERNAL extern const unsigned int sl_state_vr[SL_DIM(NX)];      /* value reference of each state x[i] */
+SL_INTERNAL extern const unsigned int sl_derivative_vr[SL_DIM(NX)]; /* value reference of der(x[i]) */
+SL_INTERNAL extern const unsigned char sl_var_type[SL_DIM(NR)];     /* SLType of r[vr] */
+SL_INTERNAL extern const unsigned char sl_var_causality[SL_DIM(NR)];/* SLCausality of r[vr] */
+SL_INTERNAL extern const char *const sl_var_name[SL_DIM(NR)];       /* Modelica name of r[vr], for messages */
 
 /* Set every variable to its start value / default (the values after
  * fmi2Instantiate and fmi2Reset). */
-void model_set_start_values(SLModel *m);
+SL_INTERNAL void model_set_start_values(SLModel *m);
 
 /* Compute calculated parameters and start values bound to parameter
  * expressions from the current parameter values, then check parameter
@@ -93,50 +102,63 @@ void model_set_start_values(SLModel *m);
  * fmi2EnterInitializationMode so getters see consistent values).
  * Returns 0 on success; on a bad parameter it logs through sl_log_error and
  * returns nonzero. */
-int model_compute_parameters(SLModel *m);
+SL_INTERNAL int model_compute_parameters(SLModel *m);
 
 /* From time, states, inputs, parameters and the frozen relations rel[],
- * compute derivatives, outputs and all other variables into r.
+ * compute the derivatives, everything the event indicators and the
+ * assertions read, and the nonlinear systems (the part the solver needs at
+ * every evaluation), and check the assertions.
  * Returns 0 on success, nonzero on failure (already logged). */
-int model_evaluate(SLModel *m);
+SL_INTERNAL int model_evaluate_derivatives(SLModel *m);
 
-/* Event indicators from the values computed by the last model_evaluate();
+/* The rest of r -- outputs and aliases nothing reads during integration --
+ * from the values of the last model_evaluate_derivatives() (same time,
+ * states, inputs and relations).  The runtime calls it only when the
+ * variables are read: getters, communication points, event iteration.
+ * Returns 0 on success, nonzero on failure (already logged). */
+SL_INTERNAL int model_evaluate_outputs(SLModel *m);
+
+/* Both: every variable of r from time, states, inputs, parameters and rel[]. */
+SL_INTERNAL int model_evaluate(SLModel *m);
+
+/* Event indicators from the values computed by the last
+ * model_evaluate_derivatives() (or model_evaluate());
  * z[k] belongs to relation k.  For a relation that is currently true the
  * indicator is positive, for one that is false it is negative or zero,
  * and a sign change means the relation would change. */
-void model_event_indicators(const SLModel *m, double *z);
+SL_INTERNAL void model_event_indicators(const SLModel *m, double *z);
 
 /* One event iteration step: set pre(x) = x for the discrete variables,
- * evaluate every relation from the current variables (call model_evaluate
- * first) into rel[], then run the when-clauses whose trigger rose.  Returns
+ * evaluate every relation from the current variables (every variable must be
+ * evaluated first: model_evaluate) into rel[], then run the when-clauses whose trigger rose.  Returns
  * the number of relations and discrete variables that changed; the runtime
  * repeats model_evaluate + model_update_relations until it returns 0. */
-int model_update_relations(SLModel *m);
+SL_INTERNAL int model_update_relations(SLModel *m);
 
 /* After initialization: check that every variable with a fixed start value
  * that is not a state (an alias or a dummy state of index reduction) got
  * that value from the states.  Returns 0, or nonzero after logging which
  * start value is inconsistent. */
-int model_check_initial_values(SLModel *m);
+SL_INTERNAL int model_check_initial_values(SLModel *m);
 
 /* Earliest time event strictly after m->time, or a value >= 1e300 if none. */
-double model_next_time_event(const SLModel *m);
+SL_INTERNAL double model_next_time_event(const SLModel *m);
 
 /* Provided by the runtime for the generated code. */
-void sl_log_error(SLModel *m, const char *fmt, ...);
-void sl_log_warning(SLModel *m, const char *fmt, ...);
+SL_INTERNAL void sl_log_error(SLModel *m, const char *fmt, ...);
+SL_INTERNAL void sl_log_warning(SLModel *m, const char *fmt, ...);
 /* Solve A x = b in place (A is n*n row-major, overwritten by its LU factors,
  * b by x) with partial pivoting.  Returns 0, or nonzero if A is singular. */
-int sl_solve_linear(int n, double *A, double *b);
+SL_INTERNAL int sl_solve_linear(int n, double *A, double *b);
 /* LU factorization with scaled partial pivoting of A (n*n row-major, in
  * place) and the solution with its factors; see linalg.c. */
-int sl_lu_factor(int n, double *A, int *piv);
-void sl_lu_solve(int n, const double *LU, const int *piv, double *b);
+SL_INTERNAL int sl_lu_factor(int n, double *A, int *piv);
+SL_INTERNAL void sl_lu_solve(int n, const double *LU, const int *piv, double *b);
 /* Solve the nonlinear system 0 = f(x) for the variables r[vrs[0..n-1]] by
  * damped Newton iteration from their current values; residual(m, f) and
  * jacobian(m, J) (n*n row-major) evaluate at the values in r.  Returns 0, or
  * nonzero after logging a message naming `what` and the time. */
-int sl_solve_nonlinear(SLModel *m, int n, const unsigned int *vrs,
+SL_INTERNAL int sl_solve_nonlinear(SLModel *m, int n, const unsigned int *vrs,
                        void (*residual)(SLModel *m, double *f),
                        void (*jacobian)(SLModel *m, double *J), const char *what);
 

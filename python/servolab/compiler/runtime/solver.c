@@ -113,7 +113,8 @@ static void get_derivatives(const SLModel *m, double *f)
     (void)f;
 }
 
-/* Evaluate the model at (t, x); derivatives into f (may be NULL). */
+/* Evaluate the derivative part of the model at (t, x) (outputs are left
+ * stale: see sl_rt_evaluate_outputs); derivatives into f (may be NULL). */
 static int eval_at(SLSolver *s, SLModel *m, double t, const double *x, double *f)
 {
     m->time = t;
@@ -531,10 +532,15 @@ static void exponential_dense(const SLSolver *s, double theta, double *x)
     if (affine_solution(s, theta * s->cont[0][0], x)) copy_x(x, s->x0);
 }
 
+/* Indexed by the generated method ids (config.h); a method added to the
+ * Python table without an implementation here is a compile error. */
+#if SL_NUM_METHODS != 3
+#error "solver.c implements 3 methods; SOLVER_METHODS in servolab.compiler.codegen lists another number"
+#endif
 static const SLMethod sl_methods[SL_NUM_METHODS] = {
-    /* SL_METHOD_DOPRI5 */ { dopri_step, dopri_prepare_dense, dopri_dense, 0.2, 10.0 },
-    /* SL_METHOD_RODAS4 */ { rodas_step, rodas_prepare_dense, rodas_dense, 0.25, 6.0 },
-    /* SL_METHOD_EXPONENTIAL */ { exponential_step, exponential_prepare_dense, exponential_dense, 0.25, 1e6 }
+    [SL_METHOD_DOPRI5] = { dopri_step, dopri_prepare_dense, dopri_dense, 0.2, 10.0 },
+    [SL_METHOD_RODAS4] = { rodas_step, rodas_prepare_dense, rodas_dense, 0.25, 6.0 },
+    [SL_METHOD_EXPONENTIAL] = { exponential_step, exponential_prepare_dense, exponential_dense, 0.25, 1e6 }
 };
 
 /* Locate the earliest indicator crossing in (t0, t1] on the dense output.
@@ -612,10 +618,11 @@ static int count_event(SLSolver *s, SLModel *m, double t)
     return 0;
 }
 
-/* After an event at the current model point: event iteration, then
- * reload x0, k[0], z0 from the model. */
+/* After an event at the current model point (evaluated by eval_at): the
+ * outputs, event iteration, then reload x0, k[0], z0 from the model. */
 static int restart_after_event(SLSolver *s, SLModel *m)
 {
+    if (sl_rt_evaluate_outputs(m)) return -1;
     if (sl_rt_event_iteration(m) < 0) return -1;
     get_states(m, s->x0);
     get_derivatives(m, s->k[0]);
@@ -655,6 +662,7 @@ static int integrate(SLSolver *s, SLModel *m, double t_end)
     s->t_ok = t;
     get_states(m, s->x0);
     if (eval_at(s, m, t, s->x0, NULL)) return -1;
+    if (sl_rt_evaluate_outputs(m)) return -1;
     nchanged = sl_rt_event_iteration(m);
     if (nchanged < 0) return -1;
     if (nchanged > 0) {
@@ -761,6 +769,8 @@ static int integrate(SLSolver *s, SLModel *m, double t_end)
             t_next = model_next_time_event(m);
         }
     }
+    /* the inner evaluations computed only the derivative part: the outputs at t_end */
+    if (sl_rt_evaluate_outputs(m)) return -1;
     m->time = t_end;
     return 0;
 }
