@@ -83,12 +83,14 @@ def eliminate_aliases(flat, known):
 
 def _time_derivative(expr, der_of):
     # expr is k*b + c with k, c constant in time
-    return sympy.Add(*[sympy.diff(expr, s) * der_of[s] for s in sorted(expr.free_symbols, key=str) if s in der_of])
+    return sympy.Add(*[sympy.diff(expr, s) * der_of[s]
+                       for s in sorted(expr.free_symbols, key=str) if s in der_of])
 
 
 def _alias_of(residual, variables, known, der_of, differentiated):
     unknowns = [s for s in residual.free_symbols
-                if s in variables and s not in known and variables[s].kind in ("continuous", "input", "discrete")]
+                if s in variables and s not in known
+                and variables[s].kind in ("continuous", "input", "discrete")]
     if len(unknowns) not in (1, 2) or residual.free_symbols - set(unknowns) - known:
         return None
     if residual.has(TIME) or residual.has(sympy.Piecewise):

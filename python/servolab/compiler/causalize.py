@@ -12,6 +12,7 @@ from dataclasses import dataclass, field
 import sympy
 
 from ..errors import StructureError
+from .flatmodel import SourceLocation
 from .structure import blt, maximum_matching
 
 __all__ = ["Assignment", "LinearSystem", "NonlinearSystem", "causalize"]
@@ -23,27 +24,27 @@ class Assignment:
 
     target: sympy.Symbol
     expr: sympy.Expr
-    location: object = None
+    location: SourceLocation | None = None
 
 
 @dataclass
 class LinearSystem:
     """``A x = b`` with ``A[i][j]``, ``b[i]`` expressions of known symbols."""
 
-    unknowns: list
-    matrix: list
-    rhs: list
-    locations: list = field(default_factory=list)
+    unknowns: list[sympy.Symbol]
+    matrix: list[list[sympy.Expr]]
+    rhs: list[sympy.Expr]
+    locations: list[SourceLocation | None] = field(default_factory=list)
 
 
 @dataclass
 class NonlinearSystem:
     """``0 = residuals(unknowns)`` with ``jacobian[i][j] = d residual_i / d unknown_j``."""
 
-    unknowns: list
-    residuals: list
-    jacobian: list
-    locations: list = field(default_factory=list)
+    unknowns: list[sympy.Symbol]
+    residuals: list[sympy.Expr]
+    jacobian: list[list[sympy.Expr]]
+    locations: list[SourceLocation | None] = field(default_factory=list)
 
 
 def _describe(equations, unknowns):

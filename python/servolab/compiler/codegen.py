@@ -40,7 +40,20 @@ _CAUSALITY_CODE = {"parameter": "SL_PARAMETER", "calculatedParameter": "SL_CALCU
 
 
 def c_string(text):
-    """`text` as a C string literal (printable ASCII kept, everything else escaped)."""
+    """`text` as a C string literal.
+
+    Parameters
+    ----------
+    text : str
+        Any text, e.g. a Modelica name or an assertion message.
+
+    Returns
+    -------
+    str
+        The literal with its quotes: printable ASCII is kept, ``"`` and ``\\``
+        are escaped, everything else (and ``?``, against trigraphs) becomes
+        octal escapes of its UTF-8 bytes.
+    """
     out = []
     for ch in str(text):
         if ch in '"\\':
@@ -246,7 +259,8 @@ def split_evaluation(model):
                 if not symbols <= needed:
                     needed |= symbols
                     changed = True
-    return ([st for st, e in zip(steps, eager) if e], [st for st, e in zip(steps, eager) if not e])
+    return ([st for st, e in zip(steps, eager, strict=True) if e],
+            [st for st, e in zip(steps, eager, strict=True) if not e])
 
 
 def _targets(step):
@@ -344,8 +358,9 @@ def generate_model_c(model):
             for bound, op, word in ((v.min, "<", "minimum"), (v.max, ">", "maximum")):
                 if bound is not None:
                     body.append(f"    if (V({v.vr}) {op} {_c_double(bound)}) {{\n"
-                                f"        sl_log_error(m, \"parameter %s = %g is out of range: its {word} is %g\", "
-                                f"{c_string(v.name)}, V({v.vr}), {_c_double(bound)});\n        return 1;\n    }}")
+                                f"        sl_log_error(m, \"parameter %s = %g is out of range: "
+                                f"its {word} is %g\", {c_string(v.name)}, V({v.vr}), {_c_double(bound)});\n"
+                                f"        return 1;\n    }}")
     for sym, expr in model.parameter_steps:
         body.append(assign(sym, c(expr)))
     body += _assertions(model, _parameter_assertions(model), c, "1")
@@ -372,7 +387,8 @@ def generate_model_c(model):
         res += [f"    f[{i}] = {c(e)};" for i, e in enumerate(step.residuals)]
         res.append("}\n")
         jac = [f"static void jacobian_{k}(SLModel *m, double *J)\n{{"]
-        jac += [f"    J[{i * n + j}] = {c(e)};" for i, row in enumerate(step.jacobian) for j, e in enumerate(row)]
+        jac += [f"    J[{i * n + j}] = {c(e)};"
+                for i, row in enumerate(step.jacobian) for j, e in enumerate(row)]
         jac.append("}\n")
         helpers.append("\n".join(res))
         helpers.append("\n".join(jac))
@@ -380,7 +396,8 @@ def generate_model_c(model):
         what = c_string(", ".join(s.name for s in step.unknowns))
         return [f"    {{ /* nonlinear system for {_comment(step.unknowns)} */\n"
                 f"        static const unsigned int vrs[{n}] = {{{vrs}}};\n"
-                f"        if (sl_solve_nonlinear(m, {n}, vrs, residual_{k}, jacobian_{k}, {what})) return 1;\n"
+                f"        if (sl_solve_nonlinear(m, {n}, vrs, residual_{k}, jacobian_{k}, {what})) "
+                f"return 1;\n"
                 f"    }}"]
 
     eager, deferred = split_evaluation(model)
@@ -403,8 +420,9 @@ def generate_model_c(model):
         name = c_string(sym.name)
         body.append(f"    expected = {c(start)};")
         body.append(f"    if (fabs(V({vr[sym]}) - expected) > 1e-9 * (1.0 + fabs(expected))) {{\n"
-                    f"        sl_log_error(m, \"start value %s = %.17g (fixed = true) is not consistent with the "
-                    f"states, which give %.17g; set the start values of the states %s instead\", {name}, expected, "
+                    f"        sl_log_error(m, \"start value %s = %.17g (fixed = true) is not consistent "
+                    f"with the states, which give %.17g; set the start values of the states %s instead\", "
+                    f"{name}, expected, "
                     f"V({vr[sym]}), {c_string(', '.join(s.name for s in model.states))});\n"
                     f"        return 1;\n    }}")
     body.append("    (void)expected;")
@@ -460,15 +478,27 @@ def _assertions(model, indices, c, fail_value):
                          f"        return {fail_value};\n    }}")
         else:
             lines.append(f"    if (!({c(a.condition)})) {{\n"
-                         f"        if (!m->warned[{k}]) sl_log_warning(m, \"t = %.17g: %s\", m->time, {text});\n"
+                         f"        if (!m->warned[{k}]) "
+                         f"sl_log_warning(m, \"t = %.17g: %s\", m->time, {text});\n"
                          f"        m->warned[{k}] = 1;\n    }} else {{\n        m->warned[{k}] = 0;\n    }}")
     return lines
 
 
 def affine_between_events(model):
-    """True if every evaluation step is affine in the non-held symbols (states, time,
-    inputs, algebraic variables) with coefficients constant between events: then the
-    Jacobian df/dx and df/dt only change at events."""
+    """Whether the model is affine in its states between events.
+
+    Parameters
+    ----------
+    model : CompiledModel
+
+    Returns
+    -------
+    bool
+        True if every evaluation step is affine in the non-held symbols
+        (states, time, inputs, algebraic variables) with coefficients constant
+        between events: then the Jacobian df/dx and df/dt only change at
+        events (``SL_JACOBIAN_CONSTANT``; required by the exponential solver).
+    """
     held = _held_symbols(model)
 
     def affine(expr):
@@ -573,7 +603,18 @@ def _cached_linear_system(step, c, assign, cache):
 
 
 def when_triggers(model):
-    """The distinct trigger conditions of the model's when-clauses, in order."""
+    """The distinct trigger conditions of the model's when-clauses.
+
+    Parameters
+    ----------
+    model : CompiledModel
+
+    Returns
+    -------
+    list
+        Each trigger (a sympy boolean or ``"initial"``) once, in the order of
+        first use; the runtime keeps one ``cond_prev`` slot per trigger.
+    """
     triggers = []
     for w in model.when_assignments:
         for trig in w.triggers:
@@ -585,7 +626,8 @@ def when_triggers(model):
 def _update_relations(model, c, vr):
     """model_update_relations: one event iteration step (see model.h)."""
     body = ["    int changed = 0, value;"]
-    body += [f"    V({vr[pre]}) = V({vr[x]});  /* pre({c_comment(x.name)}) */" for pre, x in model.pre_of.items()]
+    body += [f"    V({vr[pre]}) = V({vr[x]});  /* pre({c_comment(x.name)}) */"
+             for pre, x in model.pre_of.items()]
     for k, rel in enumerate(model.relations):
         body.append(f"    value = ({c(rel.lhs)}) {rel.op} ({c(rel.rhs)});")
         body.append(f"    if (value != m->rel[{k}]) {{ m->rel[{k}] = value; changed++; }}")
@@ -608,9 +650,11 @@ def _update_relations(model, c, vr):
         keyword = "if"
         for w in clauses:
             cond = " || ".join(f"fire[{triggers.index(t)}]" for t in w.triggers)
-            apply.append(f"    {keyword} ({cond}) {{ /* {_comment([target])} = ... at {_comment(_where(w.location))} */")
+            apply.append(f"    {keyword} ({cond}) {{ /* {_comment([target])} = ... "
+                         f"at {_comment(_where(w.location))} */")
             apply.append(f"        next_value = {c(w.expr)};")
-            apply.append(f"        if (next_value != V({vr[target]})) {{ V({vr[target]}) = next_value; changed++; }}")
+            apply.append(f"        if (next_value != V({vr[target]})) "
+                         f"{{ V({vr[target]}) = next_value; changed++; }}")
             apply.append("    }")
             keyword = "else if"
     if triggers:
@@ -628,7 +672,8 @@ def _update_relations(model, c, vr):
                  "            if (model_evaluate(m)) return changed;",
                  "        }",
                  f"        if (round == {_MAX_WHEN_ROUNDS})",
-                 "            sl_log_error(m, \"when-clauses at t = %.17g do not reach consistent values\", m->time);",
+                 "            sl_log_error(m, \"when-clauses at t = %.17g do not reach consistent values\", "
+                 "m->time);",
                  "    }"]
     body += ["    (void)value;", "    (void)m;", "    return changed;"]
     helper = ""

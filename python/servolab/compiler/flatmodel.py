@@ -17,11 +17,11 @@ Conventions
 
 from dataclasses import dataclass, field
 from pathlib import PurePath
-from typing import Optional
 
 import sympy
 
-__all__ = ["SourceLocation", "Variable", "Equation", "Relation", "WhenAssignment", "Assertion", "FlatModel", "TIME"]
+__all__ = ["SourceLocation", "Variable", "Equation", "Relation", "WhenAssignment", "Assertion", "FlatModel",
+           "TIME"]
 
 #: The independent variable.
 TIME = sympy.Symbol("time", real=True)
@@ -96,19 +96,19 @@ class Variable:
     type: str
     causality: str
     symbol: sympy.Symbol
-    binding: Optional[sympy.Expr] = None
-    start: Optional[sympy.Expr] = None
-    fixed: Optional[bool] = None
-    unit: Optional[str] = None
+    binding: sympy.Expr | None = None
+    start: sympy.Expr | None = None
+    fixed: bool | None = None
+    unit: str | None = None
     description: str = ""
-    min: Optional[float] = None
-    max: Optional[float] = None
-    nominal: Optional[float] = None
+    min: float | None = None
+    max: float | None = None
+    nominal: float | None = None
     state_select: str = "default"
-    location: Optional[SourceLocation] = None
+    location: SourceLocation | None = None
 
     @property
-    def top_level(self):
+    def top_level(self) -> bool:
         """True for variables declared in the model itself, not in a component."""
         return "." not in self.name.split("[", 1)[0]
 
@@ -118,7 +118,7 @@ class Equation:
     """A scalar equation ``0 = residual``."""
 
     residual: sympy.Expr
-    location: Optional[SourceLocation] = None
+    location: SourceLocation | None = None
     #: How often this equation was differentiated by index reduction.
     order: int = 0
 
@@ -131,10 +131,10 @@ class Relation:
     lhs: sympy.Expr
     rhs: sympy.Expr
     symbol: sympy.Symbol
-    location: Optional[SourceLocation] = None
+    location: SourceLocation | None = None
 
     @property
-    def indicator(self):
+    def indicator(self) -> sympy.Expr:
         """Event indicator: positive where the relation holds (up to equality for >=/<=)."""
         if self.op in (">", ">="):
             return self.lhs - self.rhs
@@ -156,8 +156,8 @@ class WhenAssignment:
 
     target: sympy.Symbol
     expr: sympy.Expr
-    triggers: list
-    location: Optional[SourceLocation] = None
+    triggers: list[sympy.Basic | str]
+    location: SourceLocation | None = None
 
 
 @dataclass
@@ -168,10 +168,10 @@ class Assertion:
     when the condition starts to fail, the simulation goes on).
     """
 
-    condition: object
+    condition: sympy.Basic
     message: str
     level: str = "error"
-    location: Optional[SourceLocation] = None
+    location: SourceLocation | None = None
 
 
 @dataclass
@@ -180,24 +180,40 @@ class FlatModel:
 
     name: str
     description: str = ""
-    variables: list = field(default_factory=list)
-    equations: list = field(default_factory=list)
-    relations: list = field(default_factory=list)
+    variables: list[Variable] = field(default_factory=list)
+    equations: list[Equation] = field(default_factory=list)
+    relations: list[Relation] = field(default_factory=list)
     #: der(x) symbol -> x symbol
-    derivative_of: dict = field(default_factory=dict)
+    derivative_of: dict[sympy.Symbol, sympy.Symbol] = field(default_factory=dict)
     #: assignments of discrete variables in when-equations
-    when_assignments: list = field(default_factory=list)
+    when_assignments: list[WhenAssignment] = field(default_factory=list)
     #: pre(x) symbol -> x symbol
-    pre_of: dict = field(default_factory=dict)
-    assertions: list = field(default_factory=list)
-    #: DefaultExperiment attributes from the experiment annotation
-    experiment: dict = field(default_factory=dict)
-    location: Optional[SourceLocation] = None
-    #: Source files the model was compiled from (for rebuild checks and GUIDs)
-    source_files: list = field(default_factory=list)
+    pre_of: dict[sympy.Symbol, sympy.Symbol] = field(default_factory=dict)
+    assertions: list[Assertion] = field(default_factory=list)
+    #: DefaultExperiment attributes from the experiment annotation (numbers; ``solver``: a name)
+    experiment: dict[str, float | str] = field(default_factory=dict)
+    location: SourceLocation | None = None
+    #: Source files the model was compiled from, as the front-end read them
+    #: (never written into an FMU)
+    source_files: list[str] = field(default_factory=list)
 
-    def variable(self, name):
-        """The variable called `name` (KeyError if there is none)."""
+    def variable(self, name: str) -> Variable:
+        """The variable called `name`.
+
+        Parameters
+        ----------
+        name : str
+            Modelica name of the scalar.
+
+        Returns
+        -------
+        Variable
+
+        Raises
+        ------
+        KeyError
+            If there is none.
+        """
         for v in self.variables:
             if v.name == name:
                 return v

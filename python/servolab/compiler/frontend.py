@@ -14,7 +14,8 @@ import numpy as np
 import sympy
 
 from ..errors import ModelError, UnsupportedError
-from .flatmodel import TIME, Assertion, Equation, FlatModel, Relation, SourceLocation, Variable, WhenAssignment
+from .flatmodel import (TIME, Assertion, Equation, FlatModel, Relation, SourceLocation, Variable,
+                        WhenAssignment)
 
 __all__ = ["load_flat_model", "library_path", "RUMOCA_VERSION"]
 
@@ -289,7 +290,8 @@ class _Translator:
             return np.array(sympy.eye(n).tolist(), dtype=object)
         if name == "cross":
             x, y = args
-            return np.array([x[1] * y[2] - x[2] * y[1], x[2] * y[0] - x[0] * y[2], x[0] * y[1] - x[1] * y[0]], dtype=object)
+            return np.array([x[1] * y[2] - x[2] * y[1], x[2] * y[0] - x[0] * y[2],
+                             x[0] * y[1] - x[1] * y[0]], dtype=object)
         if name == "der":
             return _elementwise(self.flat_time_derivative, args[0])
         self.fail(f"built-in function '{name}' is not supported", node_id)
@@ -399,7 +401,7 @@ def _as_bool(x):
 
 
 def _piecewise(conds, vals):
-    pieces = [(v, _as_bool(c)) for c, v in zip(conds, vals[:-1])]
+    pieces = [(v, _as_bool(c)) for c, v in zip(conds, vals[:-1], strict=False)]
     pieces.append((vals[-1], True))
     if any(_is_condition(v) for v in vals):
         pieces = [(_bool_value(v), c) for v, c in pieces]
@@ -453,7 +455,7 @@ def _arith(f, a, b):
 def _multiply(a, b):
     if isinstance(a, np.ndarray) and isinstance(b, np.ndarray):
         if a.ndim == 1 and b.ndim == 1:
-            return sympy.Add(*[x * y for x, y in zip(a, b)])
+            return sympy.Add(*[x * y for x, y in zip(a, b, strict=False)])
         out = np.dot(a, b)
         return out
     return _arith(lambda x, y: x * y, a, b)
@@ -600,7 +602,8 @@ def load_flat_model(path, model):
     if any(next(iter(a["kind"])) not in ("assert", "warning") for a in actions):
         unsupported.insert(0, "event_actions")
     if unsupported:
-        what = {"functions": "user-defined functions", "initialization_equation_operations": "initial equations",
+        what = {"functions": "user-defined functions",
+                "initialization_equation_operations": "initial equations",
                 "event_actions": "reinit() and other event actions",
                 "clocks": "sample() and synchronous clocks (write 'when time >= t_next then' instead)",
                 "previous_values": "pre()", "delays": "delay()",
@@ -640,7 +643,7 @@ def load_flat_model(path, model):
         if kind in ("parameter", "constant"):
             causality = "parameter"
         loc = sources.location(rv.get("declaration"))
-        for n, s in zip(names, syms):
+        for n, s in zip(names, syms, strict=True):
             v = Variable(name=n, kind=kind, type=scalar, causality=causality, symbol=s,
                          unit=attrs.get("unit"), description=attrs.get("description") or "",
                          state_select=str(attrs.get("state_select") or "Default").lower(), location=loc)
@@ -649,21 +652,22 @@ def load_flat_model(path, model):
         if kind == "continuous":
             ders = [sympy.Symbol(f"der({n})", real=True) for n in names]
             tr.der_of_var[index] = ders[0] if not dims else np.array(ders, dtype=object).reshape(dims)
-            for d, s in zip(ders, syms):
+            for d, s in zip(ders, syms, strict=True):
                 flat.derivative_of[d] = s
 
     by_name = {v.name: v for v in flat.variables}
-    for index, rv, names, dims in declared:
+    for _index, rv, names, dims in declared:
         attrs = rv["attributes"]
 
-        def per_scalar(node_id):
+        def per_scalar(node_id, names=names, dims=dims, rv=rv):
             if node_id is None:
                 return [None] * len(names)
             val = tr.value(node_id)
             if isinstance(val, np.ndarray):
                 flat_vals = list(np.broadcast_to(val, dims).ravel()) if dims else None
                 if flat_vals is None:
-                    raise ModelError(f"array value for scalar '{rv['name']}'", sources.location(rv.get("declaration")))
+                    raise ModelError(f"array value for scalar '{rv['name']}'",
+                                     sources.location(rv.get("declaration")))
                 return flat_vals
             return [val] * len(names)
 
@@ -671,10 +675,11 @@ def load_flat_model(path, model):
         starts = per_scalar(attrs.get("start"))
         fixed = attrs.get("fixed")
         if isinstance(fixed, list):
-            fixed = (fixed * len(names))[: len(names)] if len(fixed) in (1, len(names)) else [None] * len(names)
+            fixed = ((fixed * len(names))[: len(names)] if len(fixed) in (1, len(names))
+                     else [None] * len(names))
         else:
             fixed = [fixed] * len(names)
-        for n, b, s, f in zip(names, bindings, starts, fixed):
+        for n, b, s, f in zip(names, bindings, starts, fixed, strict=True):
             v = by_name[n]
             if v.type == "Boolean":
                 b = _bool_value(b) if b is not None else None
@@ -698,7 +703,8 @@ def load_flat_model(path, model):
             condition = failing.args[0] if isinstance(failing, sympy.Not) else sympy.Not(failing)
             flat.assertions.append(Assertion(condition, message, "error", loc))
         else:
-            flat.assertions.append(Assertion(_as_bool(tr.value(body["condition"], True)), message, "warning", loc))
+            flat.assertions.append(Assertion(_as_bool(tr.value(body["condition"], True)), message, "warning",
+                                             loc))
     # Integer / Boolean variables: defined always (b = x > y) or in when-clauses
     for owner in storage.get("discrete_value_owners", []):
         targets = owner["targets"]
@@ -728,7 +734,8 @@ def load_flat_model(path, model):
     for w in flat.when_assignments:
         var = next(v for v in flat.variables if v.symbol == w.target)
         if var.kind != "discrete":
-            raise UnsupportedError(f"'{var.name}' is assigned in a when-equation but is not discrete", w.location)
+            raise UnsupportedError(f"'{var.name}' is assigned in a when-equation but is not discrete",
+                                   w.location)
 
     for op in storage["continuous_equation_operations"]:
         (kind, body), = op.items()

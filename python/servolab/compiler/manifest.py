@@ -39,7 +39,23 @@ class BuildTarget:
 
 
 def find_manifest(start=None):
-    """Find ``fmus/manifest.toml`` in `start` (default: the working directory) or a parent."""
+    """Find ``fmus/manifest.toml`` (or ``manifest.toml``) in `start` or one of its parents.
+
+    Parameters
+    ----------
+    start : str or pathlib.Path, optional
+        Where the search starts; default the working directory.
+
+    Returns
+    -------
+    pathlib.Path
+        The manifest file.
+
+    Raises
+    ------
+    ModelError
+        If there is none.
+    """
     here = Path(start or Path.cwd()).resolve()
     for folder in [here] + list(here.parents):
         for candidate in (folder / "fmus" / MANIFEST_NAME, folder / MANIFEST_NAME):
@@ -49,7 +65,24 @@ def find_manifest(start=None):
 
 
 def read_manifest(manifest):
-    """The :class:`BuildTarget` list of a manifest file."""
+    """The FMUs a manifest file lists.
+
+    Parameters
+    ----------
+    manifest : str or pathlib.Path
+        A TOML file with ``[[fmu]]`` entries of ``model`` and ``path``
+        (relative to the manifest).
+
+    Returns
+    -------
+    list of BuildTarget
+        In the order of the file, with resolved paths.
+
+    Raises
+    ------
+    ModelError
+        For invalid TOML, an entry without ``model`` or ``path``, or no entries.
+    """
     manifest = Path(manifest)
     try:
         data = tomllib.loads(manifest.read_text())

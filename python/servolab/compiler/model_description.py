@@ -51,7 +51,7 @@ def _start_text(var):
 
 
 def model_description_xml(model, guid, source_files, generation_tool):
-    """Return the XML text.
+    """The ``modelDescription.xml`` of a compiled model.
 
     Parameters
     ----------
@@ -61,6 +61,12 @@ def model_description_xml(model, guid, source_files, generation_tool):
     source_files : list of str
         C files under ``sources/`` to compile.
     generation_tool : str
+        The ``generationTool`` attribute (servolab's and rumoca's versions).
+
+    Returns
+    -------
+    str
+        The XML text (UTF-8 declaration, two-space indentation).
     """
     root = ET.Element("fmiModelDescription", {
         "fmiVersion": "2.0",

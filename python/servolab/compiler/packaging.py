@@ -79,7 +79,23 @@ def _fmi_headers_dir():
 
 
 def model_identifier(model):
-    """The FMI model identifier of a qualified model name: its last part."""
+    """The FMI model identifier of a qualified model name.
+
+    Parameters
+    ----------
+    model : str
+        Qualified name, e.g. ``ServoLab.Plants.VoltageDrive``.
+
+    Returns
+    -------
+    str
+        Its last part (``VoltageDrive``), which names the FMU and its library.
+
+    Raises
+    ------
+    ModelError
+        If the last part is not a C identifier.
+    """
     short = model.rsplit(".", 1)[-1]
     if not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", short):
         raise ModelError(f"model name '{model}' does not give a valid C identifier")
@@ -87,7 +103,20 @@ def model_identifier(model):
 
 
 def platform_folder():
-    """FMI 2.0 binaries folder name of this machine, e.g. ``linux64``."""
+    """The FMI 2.0 binaries folder of this machine and its shared-library suffix.
+
+    Returns
+    -------
+    folder : str
+        E.g. ``linux64``, ``darwin64``, ``win64``.
+    suffix : str
+        ``.so``, ``.dylib`` or ``.dll``.
+
+    Raises
+    ------
+    ToolchainError
+        On other systems.
+    """
     bits = "64" if sys.maxsize > 2**32 else "32"
     system = platform.system()
     if system == "Linux":
@@ -141,7 +170,7 @@ def generate_sources(model):
     for name in sorted(files):
         digest.update(name.encode() + b"\0" + files[name].encode() + b"\0")
     h = digest.hexdigest()
-    guid = "{%s-%s-%s-%s-%s}" % (h[0:8], h[8:12], h[12:16], h[16:20], h[20:32])
+    guid = f"{{{h[0:8]}-{h[8:12]}-{h[12:16]}-{h[16:20]}-{h[20:32]}}}"
     files["config.h"] = generate_config_h(model, guid)
     return files, guid
 
@@ -164,7 +193,8 @@ def _compile(sources_dir, c_files, output):
         except OSError as exc:
             raise ToolchainError(f"cannot run the C compiler {cc}: {exc}") from None
         if proc.returncode != 0:
-            raise ToolchainError(f"C compiler failed ({' '.join(cmd[:1] + cmd[-3:])}):\n{proc.stderr.strip()[:4000]}")
+            raise ToolchainError(f"C compiler failed ({' '.join(cmd[:1] + cmd[-3:])}):\n"
+                                 f"{proc.stderr.strip()[:4000]}")
 
 
 def build_fmu(path, model, out_dir, *, stamp=None):

@@ -7,15 +7,17 @@ then the FMI view of the variables and their dependencies.
 """
 
 from dataclasses import dataclass, field
-from typing import Optional
 
 import sympy
 
 from .alias import eliminate_aliases
-from .causalize import Assignment, LinearSystem, causalize
+from .causalize import Assignment, LinearSystem, NonlinearSystem, causalize
 from ..errors import ModelError
-from .flatmodel import TIME
+from .flatmodel import TIME, Assertion, Relation, SourceLocation, WhenAssignment
 from .index_reduction import reduce_index
+
+#: One evaluation step of a compiled model.
+Step = Assignment | LinearSystem | NonlinearSystem
 
 __all__ = ["ScalarVariable", "CompiledModel", "compile_flat_model"]
 
@@ -30,14 +32,14 @@ class ScalarVariable:
     type: str
     causality: str          # parameter, calculatedParameter, input, output, local
     variability: str        # fixed, continuous, discrete
-    initial: Optional[str]  # exact, calculated or None (not allowed)
-    start: Optional[float] = None
-    unit: Optional[str] = None
+    initial: str | None     # exact, calculated or None (not allowed)
+    start: float | None = None
+    unit: str | None = None
     description: str = ""
-    derivative_of: Optional[int] = None  # vr of the state, for derivatives
-    min: Optional[float] = None
-    max: Optional[float] = None
-    location: object = None
+    derivative_of: int | None = None  # vr of the state, for derivatives
+    min: float | None = None
+    max: float | None = None
+    location: SourceLocation | None = None
 
 
 @dataclass
@@ -47,28 +49,29 @@ class CompiledModel:
     name: str
     identifier: str
     description: str
-    experiment: dict
-    variables: list
+    experiment: dict[str, float | str]
+    variables: list[ScalarVariable]
     #: (symbol, expr) computed from parameters, in order
-    parameter_steps: list
-    states: list
-    derivatives: list
+    parameter_steps: list[tuple[sympy.Symbol, sympy.Expr]]
+    states: list[ScalarVariable]
+    derivatives: list[ScalarVariable]
     #: evaluation steps: Assignment, LinearSystem, NonlinearSystem
-    steps: list
+    steps: list[Step]
     #: alias assignments run after the steps
-    alias_steps: list
-    relations: list
+    alias_steps: list[Assignment]
+    relations: list[Relation]
     #: when-clause assignments (FlatModel.when_assignments) and pre(x) -> x
-    when_assignments: list = field(default_factory=list)
-    pre_of: dict = field(default_factory=dict)
-    assertions: list = field(default_factory=list)
+    when_assignments: list[WhenAssignment] = field(default_factory=list)
+    pre_of: dict[sympy.Symbol, sympy.Symbol] = field(default_factory=dict)
+    assertions: list[Assertion] = field(default_factory=list)
     #: (symbol, start expression) of fixed start values that are not states' (checked at init)
-    fixed_checks: list = field(default_factory=list)
+    fixed_checks: list[tuple[sympy.Symbol, sympy.Expr]] = field(default_factory=list)
     #: vr -> sorted vrs of states/inputs an output or derivative depends on
-    dependencies: dict = field(default_factory=dict)
+    dependencies: dict[int, list[int]] = field(default_factory=dict)
     #: vr -> sorted vrs of inputs and exact parameters/states an initial unknown depends on
-    initial_dependencies: dict = field(default_factory=dict)
-    source_files: list = field(default_factory=list)
+    initial_dependencies: dict[int, list[int]] = field(default_factory=dict)
+    #: the files the model was compiled from, as the front-end read them (not written into the FMU)
+    source_files: list[str] = field(default_factory=list)
 
 
 def _number(expr):

@@ -62,6 +62,13 @@ def _augment(eq, incidence, var_to_eq, allowed, colored_eqs, colored_vars):
 def maximum_matching(incidence, allowed=None):
     """Match equations to unknowns.
 
+    Parameters
+    ----------
+    incidence : list of list of int
+        Unknowns of each equation.
+    allowed : callable, optional
+        ``allowed(var)`` is False for unknowns that must not be matched.
+
     Returns
     -------
     var_to_eq : dict
@@ -79,6 +86,13 @@ def maximum_matching(incidence, allowed=None):
 
 def blt(incidence, var_to_eq):
     """Order a perfectly matched system into blocks.
+
+    Parameters
+    ----------
+    incidence : list of list of int
+        Unknowns of each equation.
+    var_to_eq : dict
+        A perfect matching, unknown -> equation (:func:`maximum_matching`).
 
     Returns
     -------
