@@ -17,6 +17,15 @@ package SIunits "SI types with units used in ServoLab (subset of Modelica.Units.
   type Inertia = Real (final quantity="MomentOfInertia", final unit="kg.m2", min=0) "Moment of inertia";
   type RotationalDampingConstant = Real (final quantity="RotationalDampingConstant", final unit="N.m.s/rad") "Rotational (viscous) damping constant";
   type ElectricalTorqueConstant = Real (final quantity="ElectricalTorqueConstant", final unit="N.m/A") "Torque constant (equal to the back-EMF constant in V.s/rad)";
+  type Length = Real (final quantity="Length", final unit="m") "Length";
+  type Position = Real (final quantity="Length", final unit="m") "Position";
+  type Distance = Real (final quantity="Length", final unit="m", min=0) "Distance";
+  type Velocity = Real (final quantity="Velocity", final unit="m/s") "Velocity";
+  type Acceleration = Real (final quantity="Acceleration", final unit="m/s2") "Acceleration";
+  type Mass = Real (final quantity="Mass", final unit="kg", min=0) "Mass";
+  type Force = Real (final quantity="Force", final unit="N") "Force";
+  type TranslationalDampingConstant = Real (final quantity="TranslationalDampingConstant", final unit="N.s/m") "Translational (viscous) damping constant";
+  type Energy = Real (final quantity="Energy", final unit="J") "Energy";
   annotation (Documentation(info="<html>
 <p>Type definitions with <code>quantity</code> and <code>unit</code> attributes, named as in
 <code>Modelica.Units.SI</code>. Kept in one file, as in the Modelica Standard Library.</p>

@@ -54,7 +54,7 @@ def _der_name(sym):
     return f"der({sym.name})"
 
 
-def reduce_index(equations, unknowns, derivative_of, known_in_time, keep_score):
+def reduce_index(equations, unknowns, derivative_of, known_in_time, keep_score, velocities=None):
     """Run Pantelides' algorithm and select dummy derivatives.
 
     Parameters
@@ -70,12 +70,17 @@ def reduce_index(equations, unknowns, derivative_of, known_in_time, keep_score):
     keep_score : callable
         ``keep_score(symbol)``, higher for variables that should rather stay
         states; ties are broken by name.
+    velocities : dict, optional
+        ``der(x) -> v`` for equations ``v = der(x)`` of velocities the model
+        wants as states (explicit ``stateSelect``): v is used as the derivative
+        of x throughout (see :func:`_velocities_as_derivatives`).
 
     Returns
     -------
     IndexReduced
     """
-    equations = [Equation(e.residual, e.location, e.order) for e in equations]
+    equations, unknowns, derivative_of, velocity_of = _velocities_as_derivatives(
+        equations, unknowns, derivative_of, velocities or {})
     variables = list(unknowns)
     derivative = {}  # symbol -> its derivative symbol
     for d, x in derivative_of.items():
@@ -152,6 +157,10 @@ def reduce_index(equations, unknowns, derivative_of, known_in_time, keep_score):
 
     dummies = _select_dummies(equations, differentiated, variables, derivative, integral, index_of, keep_score)
     states = [x for x in variables if x in derivative and derivative[x] not in dummies]
+    for x, (d, v, location) in velocity_of.items():    # der(x) is written back as v
+        equations.append(Equation(d - v, location, 0))
+        variables.append(d)
+        derivative[x] = d
     states.sort(key=lambda s: s.name)
     state_set = set(states)
     solved = [s for s in variables if s not in state_set]
@@ -161,13 +170,37 @@ def reduce_index(equations, unknowns, derivative_of, known_in_time, keep_score):
                         [d for d in variables if d in dummies])
 
 
+def _velocities_as_derivatives(equations, unknowns, derivative_of, velocities):
+    """Write der(x) as v where an equation ``v = der(x)`` defines a velocity v.
+
+    v then is the derivative of x for Pantelides and the dummy selection, so the
+    states kept are x and v (a Revolute's phi and w) rather than x and der(x).
+    Returns the equations without ``v = der(x)``, the unknowns, the derivative
+    map, and ``{x: (der(x), v)}`` to write der(x) back once the states are chosen.
+    """
+    equations = [Equation(e.residual, e.location, e.order) for e in equations]
+    velocity_of = {}
+    for d, v in velocities.items():
+        x = derivative_of.get(d)
+        defining = [e for e in equations if e.residual.free_symbols == {d, v}]
+        if x is None or v not in unknowns or len(defining) != 1:
+            continue
+        equations = [Equation(e.residual.xreplace({d: v}), e.location, e.order)
+                     for e in equations if e is not defining[0]]
+        derivative_of = {k: s for k, s in derivative_of.items() if k != d}
+        derivative_of[v] = x
+        velocity_of[x] = (d, v, defining[0].location)
+    return equations, list(unknowns), derivative_of, velocity_of
+
+
 def _check_regular(equations, unknowns, derivative_of):
     """Pantelides terminates iff equations and variables match when x and der(x) count as one."""
-    base = {}
-    for s in unknowns:
-        base[s] = s
-    for d, x in derivative_of.items():
-        base[d] = base.get(x, x)
+    def root(s):       # der(der(x)) and der(x) count as x
+        while s in derivative_of:
+            s = derivative_of[s]
+        return s
+
+    base = {s: root(s) for s in [*unknowns, *derivative_of]}
     names = sorted(set(base.values()), key=lambda s: s.name)
     index_of = {s: i for i, s in enumerate(names)}
     incidence = [sorted({index_of[base[s]] for s in e.residual.free_symbols if s in base}) for e in equations]

@@ -179,7 +179,8 @@ def compile_flat_model(flat, identifier):
                 1, v.top_level, -v.name.count("."))
 
     reduced = reduce_index(flat.equations, unknowns, derivative_of,
-                           known | relation_syms | discrete, keep_score)
+                           known | relation_syms | discrete, keep_score,
+                           velocities=_velocities(flat.equations, variables, derivative_of))
     steps = causalize(reduced.equations, reduced.unknowns)
 
     # ---- FMI variables -------------------------------------------------
@@ -342,3 +343,22 @@ def _dependencies(model):
             model.initial_dependencies[v.vr] = sorted(param_deps.get(v.symbol, set()))
         elif (v.causality == "output" and v.initial != "exact") or v.derivative_of is not None:
             model.initial_dependencies[v.vr] = sorted(ideps.get(v.symbol, set()))
+
+
+def _velocities(equations, variables, derivative_of):
+    """{der(x): v} for equations ``v = der(x)`` whose v has an explicit stateSelect.
+
+    Index reduction then treats v as the derivative of x, so the states it keeps are
+    the variables the model marked (a Revolute's phi and w), not x and der(x).
+    """
+    out = {}
+    for eq in equations:
+        syms = eq.residual.free_symbols
+        d = next((s for s in syms if s in derivative_of), None)
+        v = next((variables[s] for s in syms if s in variables and s is not d), None)
+        if len(syms) != 2 or d is None or v is None or v.state_select == "default":
+            continue
+        if sympy.expand(eq.residual + sympy.diff(eq.residual, d) * (v.symbol - d)) == 0 and \
+                sympy.diff(eq.residual, d) in (1, -1):
+            out[d] = v.symbol
+    return out
