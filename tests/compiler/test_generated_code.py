@@ -321,16 +321,32 @@ def test_solver_ids_and_log_categories_come_from_python(built):
 
 
 def test_runtime_accepts_exactly_the_declared_log_categories(built):
+    from fmpy.fmi2 import (calloc, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
+                           fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, free)
+
     fmu, files = built("PWMDrive")
     md = fmpy.read_model_description(str(fmu))
+    messages = []
+
+    def log(env, name, status, category, message):   # the runtime passes formatted messages
+        messages.append((status, category.decode(), message.decode()))
+
+    # own callbacks (not fmpy's process-wide logger proxy), kept alive for the instance's lifetime
+    callbacks = fmi2CallbackFunctions()
+    callbacks.logger = fmi2CallbackLoggerTYPE(log)
+    callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+    callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
     slave = FMU2Slave(guid=md.guid, unzipDirectory=fmpy.extract(str(fmu)),
                       modelIdentifier=md.coSimulation.modelIdentifier, instanceName="categories")
-    slave.instantiate()
+    slave.instantiate(callbacks=callbacks)
     try:
         for category in md.logCategories:
             slave.setDebugLogging(True, [category.name])
+        assert messages == []
         with pytest.raises(fmpy.fmi1.FMICallException):
             slave.setDebugLogging(True, ["logNoSuchCategory"])
+        # the error is reported under the error category of the generated table
+        assert [(c, "logNoSuchCategory" in m) for _, c, m in messages] == [("logStatusError", True)]
     finally:
         slave.freeInstance()
 
