@@ -43,6 +43,7 @@ _LAZY = {
     "control": "servolab.control",
     "sensors": "servolab.sensors",
     "plotting": "servolab.plotting",
+    "robot": "servolab.robot",
 }
 
 __all__ = ["__version__", "build_fmu", "build_all", "cosimulate", "CosimResult", "Plant",
