@@ -20,7 +20,17 @@ __all__ = ["Assignment", "LinearSystem", "NonlinearSystem", "causalize"]
 
 @dataclass
 class Assignment:
-    """``target = expr``."""
+    """``target = expr``.
+
+    Attributes
+    ----------
+    target : sympy.Symbol
+        The variable computed.
+    expr : sympy.Expr
+        Its value from earlier steps, states, inputs, parameters and relations.
+    location : SourceLocation or None
+        The equation it was solved from.
+    """
 
     target: sympy.Symbol
     expr: sympy.Expr
@@ -29,7 +39,19 @@ class Assignment:
 
 @dataclass
 class LinearSystem:
-    """``A x = b`` with ``A[i][j]``, ``b[i]`` expressions of known symbols."""
+    """``A x = b`` with ``A[i][j]``, ``b[i]`` expressions of known symbols.
+
+    Attributes
+    ----------
+    unknowns : list of sympy.Symbol
+        x, in the order of the columns.
+    matrix : list of list of sympy.Expr
+        A, row-major.
+    rhs : list of sympy.Expr
+        b.
+    locations : list of SourceLocation or None
+        The equations of the rows.
+    """
 
     unknowns: list[sympy.Symbol]
     matrix: list[list[sympy.Expr]]
@@ -39,7 +61,19 @@ class LinearSystem:
 
 @dataclass
 class NonlinearSystem:
-    """``0 = residuals(unknowns)`` with ``jacobian[i][j] = d residual_i / d unknown_j``."""
+    """``0 = residuals(unknowns)`` with ``jacobian[i][j] = d residual_i / d unknown_j``.
+
+    Attributes
+    ----------
+    unknowns : list of sympy.Symbol
+        The variables Newton's method solves for.
+    residuals : list of sympy.Expr
+        Zero at the solution.
+    jacobian : list of list of sympy.Expr
+        Analytic derivatives of the residuals, row-major.
+    locations : list of SourceLocation or None
+        The equations of the residuals.
+    """
 
     unknowns: list[sympy.Symbol]
     residuals: list[sympy.Expr]

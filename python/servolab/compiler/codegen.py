@@ -368,6 +368,48 @@ def generate_model_c(model):
     body.append("    return 0;")
     out.append("int model_compute_parameters(SLModel *m)\n{\n" + "\n".join(body) + "\n}\n")
 
+    out.extend(_evaluation(model, c, assign))
+
+    body = ["    double expected;"]
+    for sym, start in model.fixed_checks:
+        name = c_string(sym.name)
+        body.append(f"    expected = {c(start)};")
+        body.append(f"    if (fabs(V({vr[sym]}) - expected) > 1e-9 * (1.0 + fabs(expected))) {{\n"
+                    f"        sl_log_error(m, \"start value %s = %.17g (fixed = true) is not consistent "
+                    f"with the states, which give %.17g; set the start values of the states %s instead\", "
+                    f"{name}, expected, "
+                    f"V({vr[sym]}), {c_string(', '.join(s.name for s in model.states))});\n"
+                    f"        return 1;\n    }}")
+    body.append("    (void)expected;")
+    body.append("    (void)m;")
+    body.append("    return 0;")
+    out.append("int model_check_initial_values(SLModel *m)\n{\n" + "\n".join(body) + "\n}\n")
+
+    # events
+    body = [f"    z[{k}] = {c(rel.indicator)};" for k, rel in enumerate(model.relations)]
+    if not body:
+        body = ["    (void)m;", "    (void)z;"]
+    out.append("void model_event_indicators(const SLModel *m, double *z)\n{\n" + "\n".join(body) + "\n}\n")
+    out.append(_update_relations(model, c, vr))
+
+    body = ["    double next = 1e300, t;"]
+    held = {v.symbol for v in model.variables if v.variability in ("fixed", "discrete")}
+    for rel in model.relations:
+        instant = _time_instant(rel, held)
+        if instant is not None:
+            body.append(f"    t = {c(instant)};")
+            body.append("    if (t > m->time && t < next) next = t;")
+    body.append("    (void)t;")
+    body.append("    (void)m;")
+    body.append("    return next;")
+    out.append("double model_next_time_event(const SLModel *m)\n{\n" + "\n".join(body) + "\n}\n")
+    return "\n".join(out)
+
+
+def _evaluation(model, c, assign):
+    """model_evaluate_derivatives, model_evaluate_outputs, model_evaluate and their helpers."""
+    vr = {v.symbol: v.vr for v in model.variables}
+    out = []
     # the evaluation: the part the solver needs at every evaluation, and the rest
     held = _held_symbols(model)
     cache = _LUCache()
@@ -415,40 +457,7 @@ def generate_model_c(model):
                "    if (model_evaluate_derivatives(m)) return 1;\n"
                "    return model_evaluate_outputs(m);\n}\n")
 
-    body = ["    double expected;"]
-    for sym, start in model.fixed_checks:
-        name = c_string(sym.name)
-        body.append(f"    expected = {c(start)};")
-        body.append(f"    if (fabs(V({vr[sym]}) - expected) > 1e-9 * (1.0 + fabs(expected))) {{\n"
-                    f"        sl_log_error(m, \"start value %s = %.17g (fixed = true) is not consistent "
-                    f"with the states, which give %.17g; set the start values of the states %s instead\", "
-                    f"{name}, expected, "
-                    f"V({vr[sym]}), {c_string(', '.join(s.name for s in model.states))});\n"
-                    f"        return 1;\n    }}")
-    body.append("    (void)expected;")
-    body.append("    (void)m;")
-    body.append("    return 0;")
-    out.append("int model_check_initial_values(SLModel *m)\n{\n" + "\n".join(body) + "\n}\n")
-
-    # events
-    body = [f"    z[{k}] = {c(rel.indicator)};" for k, rel in enumerate(model.relations)]
-    if not body:
-        body = ["    (void)m;", "    (void)z;"]
-    out.append("void model_event_indicators(const SLModel *m, double *z)\n{\n" + "\n".join(body) + "\n}\n")
-    out.append(_update_relations(model, c, vr))
-
-    body = ["    double next = 1e300, t;"]
-    held = {v.symbol for v in model.variables if v.variability in ("fixed", "discrete")}
-    for rel in model.relations:
-        instant = _time_instant(rel, held)
-        if instant is not None:
-            body.append(f"    t = {c(instant)};")
-            body.append("    if (t > m->time && t < next) next = t;")
-    body.append("    (void)t;")
-    body.append("    (void)m;")
-    body.append("    return next;")
-    out.append("double model_next_time_event(const SLModel *m)\n{\n" + "\n".join(body) + "\n}\n")
-    return "\n".join(out)
+    return out
 
 
 def _comment(symbols):

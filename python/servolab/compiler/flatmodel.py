@@ -89,6 +89,17 @@ class Variable:
         The ``start`` attribute.
     fixed : bool or None
         The ``fixed`` attribute.
+    unit : str or None
+        The ``unit`` attribute.
+    description : str
+        The description string of the declaration.
+    min, max, nominal : float or None
+        The attributes of the same names.
+    state_select : str
+        ``stateSelect`` in lower case: ``'never'``, ``'avoid'``, ``'default'``,
+        ``'prefer'`` or ``'always'``.
+    location : SourceLocation or None
+        The declaration.
     """
 
     name: str
@@ -115,7 +126,17 @@ class Variable:
 
 @dataclass
 class Equation:
-    """A scalar equation ``0 = residual``."""
+    """A scalar equation ``0 = residual``.
+
+    Attributes
+    ----------
+    residual : sympy.Expr
+        Zero when the equation holds.
+    location : SourceLocation or None
+        Where the equation is written.
+    order : int
+        How often index reduction differentiated it (0: as written).
+    """
 
     residual: sympy.Expr
     location: SourceLocation | None = None
@@ -125,7 +146,19 @@ class Equation:
 
 @dataclass
 class Relation:
-    """A relation ``lhs op rhs`` that generates events; ``op`` is one of ``> >= < <=``."""
+    """A relation ``lhs op rhs`` that generates events.
+
+    Attributes
+    ----------
+    op : str
+        One of ``>``, ``>=``, ``<``, ``<=``.
+    lhs, rhs : sympy.Expr
+        The two sides.
+    symbol : sympy.Symbol
+        Stands for the relation's (frozen) value in the equations.
+    location : SourceLocation or None
+        Where it is written.
+    """
 
     op: str
     lhs: sympy.Expr
@@ -152,6 +185,17 @@ class WhenAssignment:
     the assignment runs when any of them becomes true.  A trigger is a sympy
     boolean expression, or the string ``"initial"`` for ``initial()``.
     Clauses are kept in source order; for one target the first firing wins.
+
+    Attributes
+    ----------
+    target : sympy.Symbol
+        The discrete variable assigned.
+    expr : sympy.Expr
+        Its new value.
+    triggers : list
+        The conditions (sympy booleans or ``"initial"``).
+    location : SourceLocation or None
+        The when-equation.
     """
 
     target: sympy.Symbol
@@ -166,6 +210,17 @@ class Assertion:
 
     ``level`` is ``'error'`` (the simulation stops) or ``'warning'`` (logged
     when the condition starts to fail, the simulation goes on).
+
+    Attributes
+    ----------
+    condition : sympy.Basic
+        Must be true.
+    message : str
+        Shown when it is not.
+    level : str
+        ``'error'`` or ``'warning'``.
+    location : SourceLocation or None
+        The assert() call.
     """
 
     condition: sympy.Basic
@@ -176,7 +231,35 @@ class Assertion:
 
 @dataclass
 class FlatModel:
-    """A flattened, scalarized model."""
+    """A flattened, scalarized model.
+
+    Attributes
+    ----------
+    name : str
+        Qualified model name.
+    description : str
+        The model's description string.
+    variables : list of Variable
+        Every scalar.
+    equations : list of Equation
+        ``0 = residual`` each.
+    relations : list of Relation
+        The relations that generate events.
+    derivative_of : dict
+        der(x) symbol -> x symbol.
+    when_assignments : list of WhenAssignment
+        Assignments of discrete variables in when-equations.
+    pre_of : dict
+        pre(x) symbol -> x symbol.
+    assertions : list of Assertion
+        The assert() calls.
+    experiment : dict
+        DefaultExperiment attributes and the ``__servolab(solver=...)`` choice.
+    location : SourceLocation or None
+        The model's declaration.
+    source_files : list of str
+        The files it was compiled from, as the front-end read them.
+    """
 
     name: str
     description: str = ""

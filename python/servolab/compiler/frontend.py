@@ -560,6 +560,9 @@ def _compile(path, model):
 def load_flat_model(path, model):
     """Compile the Modelica model `model` from `path` to a :class:`FlatModel`.
 
+    Long because it is one pass over rumoca's DAE (variables, their attributes,
+    equations, when-clauses, asserts) whose parts share the translator's state.
+
     Parameters
     ----------
     path : str or pathlib.Path

@@ -27,7 +27,7 @@ _MAX_DIFFERENTIATIONS = 10
 class IndexReduced:
     """Result of :func:`reduce_index`.
 
-    Attributes
+    Parameters
     ----------
     equations : list of Equation
         Original and differentiated equations.

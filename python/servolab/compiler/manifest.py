@@ -24,7 +24,15 @@ MANIFEST_NAME = "manifest.toml"
 
 
 class BuildTarget:
-    """One FMU to export: the qualified `model` found under `path`."""
+    """One FMU to export: the qualified `model` found under `path`.
+
+    Parameters
+    ----------
+    model : str
+        Qualified model name.
+    path : str or pathlib.Path
+        The ``.mo`` file or package directory it is built from.
+    """
 
     def __init__(self, model, path):
         self.model = model

@@ -24,7 +24,35 @@ __all__ = ["ScalarVariable", "CompiledModel", "compile_flat_model"]
 
 @dataclass
 class ScalarVariable:
-    """A variable as the FMU exposes it (value reference = position in ``r``)."""
+    """A variable as the FMU exposes it (value reference = position in ``r``).
+
+    Attributes
+    ----------
+    vr : int
+        Value reference.
+    name : str
+        Modelica name.
+    symbol : sympy.Symbol
+        The symbol of the flat model.
+    type : str
+        ``'Real'``, ``'Integer'`` or ``'Boolean'``.
+    causality, variability : str
+        As in modelDescription.xml.
+    initial : str or None
+        ``'exact'``, ``'calculated'`` or None (the attribute is not allowed).
+    start : float or None
+        Start value (also the internal initial guess of calculated ones).
+    unit : str or None
+        The unit.
+    description : str
+        Description string.
+    derivative_of : int or None
+        For a derivative, the value reference of its state.
+    min, max : float or None
+        Bounds (checked for parameters).
+    location : SourceLocation or None
+        The declaration.
+    """
 
     vr: int
     name: str
@@ -44,7 +72,41 @@ class ScalarVariable:
 
 @dataclass
 class CompiledModel:
-    """Everything the C generator and the modelDescription writer need."""
+    """Everything the C generator and the modelDescription writer need.
+
+    Attributes
+    ----------
+    name, identifier, description : str
+        Qualified model name, FMI model identifier, description string.
+    experiment : dict
+        DefaultExperiment attributes and the solver choice.
+    variables : list of ScalarVariable
+        By value reference.
+    parameter_steps : list of (sympy.Symbol, sympy.Expr)
+        Calculated parameters and parameter-bound start values, in order.
+    states, derivatives : list of ScalarVariable
+        The states and their derivatives, in the same order.
+    steps : list of Assignment, LinearSystem or NonlinearSystem
+        The evaluation, in BLT order.
+    alias_steps : list of Assignment
+        Alias assignments run after the steps.
+    relations : list of Relation
+        The event-generating relations.
+    when_assignments : list of WhenAssignment
+        When-clause assignments.
+    pre_of : dict
+        pre(x) symbol -> x symbol.
+    assertions : list of Assertion
+        The assert() calls.
+    fixed_checks : list of (sympy.Symbol, sympy.Expr)
+        Fixed start values that are not states' (checked at initialization).
+    dependencies : dict
+        vr -> sorted vrs of the states and inputs an output or derivative depends on.
+    initial_dependencies : dict
+        vr -> sorted vrs an initial unknown depends on.
+    source_files : list of str
+        The files compiled, as the front-end read them (not written into the FMU).
+    """
 
     name: str
     identifier: str
@@ -113,6 +175,10 @@ def _order_parameters(params, location_of):
 
 def compile_flat_model(flat, identifier):
     """Run the back-end on `flat`.
+
+    Long because it is the one place that lays out the FMI variables (parameters,
+    inputs, states, derivatives, discrete, pre and algebraic variables) in their
+    value-reference order from the results of the passes.
 
     Parameters
     ----------
