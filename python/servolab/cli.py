@@ -37,6 +37,17 @@ def _demo(args):
     print(f"wrote {Path(args.out) / 'voltage_drive_step.png'} and voltage_drive_step.csv")
 
 
+def _regress(args):
+    from .regression import regress
+
+    if args.force and not args.update:
+        raise ServoLabError("--force only applies with --update")
+    status = regress(args.cases, only=args.only, update=args.update, force=args.force,
+                     report=args.report, junit=args.junit, manifest=args.manifest)
+    if status:
+        raise SystemExit(status)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line; returns the exit status.
 
@@ -72,6 +83,17 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--u", type=float, default=12.0, help="armature voltage step [V]")
     p.add_argument("--manifest", help="manifest (default: fmus/manifest.toml found upwards)")
     p.set_defaults(run=_demo)
+
+    p = sub.add_parser("regress", help="run regression cases against reference traces")
+    p.add_argument("cases", nargs="?", help="cases file (default: regression/cases.toml found upwards)")
+    p.add_argument("--only", nargs="+", metavar="NAME", help="run only these cases")
+    p.add_argument("--update", action="store_true", help="rewrite the regression references from this run")
+    p.add_argument("--force", action="store_true",
+                   help="with --update: also overwrite independent references")
+    p.add_argument("--report", metavar="DIR", help="write index.html and PNGs of failing signals")
+    p.add_argument("--junit", metavar="FILE", help="write JUnit XML (one test case per case and signal)")
+    p.add_argument("--manifest", help="manifest to build model cases from (overrides the cases file's)")
+    p.set_defaults(run=_regress)
 
     args = parser.parse_args(argv)
     try:
