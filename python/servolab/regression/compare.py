@@ -147,8 +147,8 @@ def compare(result, reference, signals=None, rel: float = DEFAULT_REL,
     ----------
     result : CosimResult, numpy structured array, Reference or dict
         What was computed (see the module docstring).
-    reference : Reference or str or pathlib.Path
-        The reference, or its CSV file.
+    reference : Reference, str, pathlib.Path or dict
+        The reference, its CSV file, or a dict of arrays with ``time``.
     signals : sequence of str or mapping of str to Tolerance, optional
         Signals to compare (default every signal of the reference), each with
         the default tube `rel` or its own :class:`Tolerance`.
@@ -168,7 +168,9 @@ def compare(result, reference, signals=None, rel: float = DEFAULT_REL,
     ConfigurationError
         A named signal is not in the reference.
     """
-    if not isinstance(reference, Reference):
+    if isinstance(reference, Mapping):
+        reference = Reference(reference["time"], {k: v for k, v in reference.items() if k != "time"})
+    elif not isinstance(reference, Reference):
         reference = read_reference(reference)
     if signals is None:
         signals = {name: Tolerance(rel) for name in reference.signals}
@@ -204,8 +206,8 @@ def assert_matches(result, reference, signals=None, rel: float = DEFAULT_REL) ->
     ----------
     result : CosimResult, numpy structured array, Reference or dict
         What was computed.
-    reference : Reference or str or pathlib.Path
-        The reference, or its CSV file.
+    reference : Reference, str, pathlib.Path or dict
+        The reference, its CSV file, or a dict of arrays with ``time``.
     signals : sequence of str or mapping of str to Tolerance, optional
         Signals to compare; default every signal of the reference.
     rel : float, default 0.002
