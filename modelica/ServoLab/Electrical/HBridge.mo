@@ -6,14 +6,14 @@ model HBridge "H-bridge of four ideal switches with anti-parallel free-wheeling 
   parameter SI.Voltage Vknee(final min=0) = 0 "Forward voltage of the free-wheeling diodes";
   parameter Boolean freewheeling = true "= false to remove the free-wheeling diodes (inductive kick study)";
 
-  ServoLab.Interfaces.PositivePin dc_p "Supply +, to the high switches A and B";
-  ServoLab.Interfaces.NegativePin dc_n "Supply -, to the low switches C and D";
-  ServoLab.Interfaces.PositivePin arm_p "Armature terminal at the midpoint of leg A/C";
-  ServoLab.Interfaces.NegativePin arm_n "Armature terminal at the midpoint of leg B/D";
-  ServoLab.Interfaces.BooleanInput gA "Gate of high switch A (leg 1)";
-  ServoLab.Interfaces.BooleanInput gB "Gate of high switch B (leg 2)";
-  ServoLab.Interfaces.BooleanInput gC "Gate of low switch C (leg 1)";
-  ServoLab.Interfaces.BooleanInput gD "Gate of low switch D (leg 2)";
+  ServoLab.Electrical.Interfaces.PositivePin dc_p "Supply +, to the high switches A and B";
+  ServoLab.Electrical.Interfaces.NegativePin dc_n "Supply -, to the low switches C and D";
+  ServoLab.Electrical.Interfaces.PositivePin arm_p "Armature terminal at the midpoint of leg A/C";
+  ServoLab.Electrical.Interfaces.NegativePin arm_n "Armature terminal at the midpoint of leg B/D";
+  ServoLab.Blocks.Interfaces.BooleanInput gA "Gate of high switch A (leg 1)";
+  ServoLab.Blocks.Interfaces.BooleanInput gB "Gate of high switch B (leg 2)";
+  ServoLab.Blocks.Interfaces.BooleanInput gC "Gate of low switch C (leg 1)";
+  ServoLab.Blocks.Interfaces.BooleanInput gD "Gate of low switch D (leg 2)";
 
   IdealSwitch sA(final Ron=Ron, final Goff=Goff) "High switch, leg 1";
   IdealSwitch sB(final Ron=Ron, final Goff=Goff) "High switch, leg 2";

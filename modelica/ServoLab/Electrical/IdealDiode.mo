@@ -1,7 +1,7 @@
 within ServoLab.Electrical;
 model IdealDiode "Ideal diode with knee voltage (parametric form with Ron, Goff and Vknee)"
   import SI = ServoLab.SIunits;
-  extends ServoLab.Interfaces.OnePort;
+  extends ServoLab.Electrical.Interfaces.OnePort;
   parameter SI.Resistance Ron(final min=0) = 1e-3 "Forward state-on differential resistance";
   parameter SI.Conductance Goff(final min=0) = 1e-6 "Backward state-off conductance";
   parameter SI.Voltage Vknee(final min=0) = 0 "Forward threshold voltage";

@@ -1,10 +1,10 @@
 within ServoLab.Electrical;
 model IdealSwitch "Ideal electrical switch, closed while control is true (parametric form with Ron and Goff)"
   import SI = ServoLab.SIunits;
-  extends ServoLab.Interfaces.OnePort;
+  extends ServoLab.Electrical.Interfaces.OnePort;
   parameter SI.Resistance Ron(final min=0) = 1e-3 "Closed switch resistance";
   parameter SI.Conductance Goff(final min=0) = 1e-6 "Opened switch conductance";
-  ServoLab.Interfaces.BooleanInput control "true: switch closed (gate on)";
+  ServoLab.Blocks.Interfaces.BooleanInput control "true: switch closed (gate on)";
   Real s(final unit="1") "Auxiliary variable: current if closed, voltage if open (scaled)";
 equation
   v = s*(if control then Ron else 1);

@@ -7,11 +7,11 @@ model PWM "PWM modulator for an H-bridge: signed duty m -> four gate signals wit
   parameter SI.Time t_dead=0 "Dead time: both switches of a leg off after each edge of the leg";
   final parameter SI.Time T=1/f_pwm "PWM period";
 
-  ServoLab.Interfaces.RealInput m "Signed duty: mean armature voltage / Vdc, in [-1, 1] (clamped)";
-  ServoLab.Interfaces.BooleanOutput gA "Gate of high switch A (leg 1)";
-  ServoLab.Interfaces.BooleanOutput gB "Gate of high switch B (leg 2)";
-  ServoLab.Interfaces.BooleanOutput gC "Gate of low switch C (leg 1)";
-  ServoLab.Interfaces.BooleanOutput gD "Gate of low switch D (leg 2)";
+  ServoLab.Blocks.Interfaces.RealInput m "Signed duty: mean armature voltage / Vdc, in [-1, 1] (clamped)";
+  ServoLab.Blocks.Interfaces.BooleanOutput gA "Gate of high switch A (leg 1)";
+  ServoLab.Blocks.Interfaces.BooleanOutput gB "Gate of high switch B (leg 2)";
+  ServoLab.Blocks.Interfaces.BooleanOutput gC "Gate of low switch C (leg 1)";
+  ServoLab.Blocks.Interfaces.BooleanOutput gD "Gate of low switch D (leg 2)";
 
   Integer k(start=0, fixed=true) "Number of the current PWM period (1, 2, ...)";
   discrete SI.Time t0(start=0, fixed=true) "Start of the current PWM period";

@@ -1,7 +1,7 @@
 within ServoLab.Rotational;
 model Inertia "1D-rotational component with inertia"
   import SI = ServoLab.SIunits;
-  extends ServoLab.Interfaces.PartialTwoFlanges;
+  extends ServoLab.Rotational.Interfaces.PartialTwoFlanges;
   parameter SI.Inertia J(min=0, start=1) "Moment of inertia";
   SI.Angle phi(start=0) "Absolute rotation angle of component";
   SI.AngularVelocity w(start=0) "Absolute angular velocity of component (= der(phi))";
@@ -12,4 +12,7 @@ equation
   w = der(phi);
   a = der(w);
   J*a = flange_a.tau + flange_b.tau;
+  annotation (Documentation(info="<html>
+<p>Rigid shaft with moment of inertia <code>J</code> about its axis: <code>J*der(w) = flange_a.tau + flange_b.tau</code>, with the absolute angle <code>phi</code> and speed <code>w</code> of the shaft.</p>
+</html>"));
 end Inertia;
