@@ -80,7 +80,7 @@ def test_manifest_rebuilds_only_on_change(tmp_path):
     first = fmu.read_bytes()
     build_all(manifest, log=lines.append)
     assert lines[-1].endswith("up to date")
-    drive = lib / "Plants" / "BaseClasses" / "PartialJointDrive.mo"
+    drive = lib / "Drives" / "BaseClasses" / "PartialGearedMotor.mo"
     assert "parameter SI.Resistance R=1.9" in drive.read_text()
     drive.write_text(drive.read_text().replace("parameter SI.Resistance R=1.9", "parameter SI.Resistance R=2.5"))
     build_all(manifest, log=lines.append)

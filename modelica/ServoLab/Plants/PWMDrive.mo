@@ -2,38 +2,7 @@ within ServoLab.Plants;
 model PWMDrive "Joint drive powered through a switch-level PWM H-bridge with free-wheeling diodes"
   import SI = ServoLab.SIunits;
   extends ServoLab.Plants.BaseClasses.PartialJointDrive;
-
-  parameter SI.Voltage Vdc=12 "DC supply voltage (the motor's nominal voltage)";
-  parameter SI.Frequency f_pwm=20e3 "PWM frequency";
-  parameter Integer pwm_mode=1 "1: bipolar, 2: unipolar";
-  parameter Integer carrier=1 "1: sawtooth, 2: triangle";
-  parameter SI.Time t_dead=0 "Dead time per leg";
-  parameter SI.Resistance Ron(final min=0) = 1e-3 "On-resistance of the switches and diodes";
-  parameter SI.Conductance Goff(final min=0) = 1e-6 "Off-conductance of the switches and diodes";
-  parameter SI.Voltage Vknee(final min=0) = 0 "Forward voltage of the free-wheeling diodes";
-
-  input Real m(start=0) "Signed duty: mean armature voltage / Vdc, in [-1, 1]";
-
-  output SI.Voltage v_arm = motor.v "Armature terminal voltage";
-  output SI.Current i_dc = supply.i_out "Current drawn from the supply";
-
-  ServoLab.Electrical.DCSupply supply(final V=Vdc) "DC supply";
-  ServoLab.Electrical.Ground ground "Electrical ground at the supply minus";
-  ServoLab.Electrical.PWM pwm(final f_pwm=f_pwm, final pwm_mode=pwm_mode, final carrier=carrier,
-    final t_dead=t_dead) "PWM modulator";
-  ServoLab.Electrical.HBridge bridge(final Ron=Ron, final Goff=Goff, final Vknee=Vknee) "H-bridge";
-equation
-  assert(Vdc > 0, "PWMDrive: the supply voltage Vdc must be positive");
-  pwm.m = m;
-  connect(pwm.gA, bridge.gA);
-  connect(pwm.gB, bridge.gB);
-  connect(pwm.gC, bridge.gC);
-  connect(pwm.gD, bridge.gD);
-  connect(supply.p, bridge.dc_p);
-  connect(supply.n, bridge.dc_n);
-  connect(supply.n, ground.p);
-  connect(bridge.arm_p, motor.p);
-  connect(bridge.arm_n, motor.n);
+  extends ServoLab.Drives.PWMBridgeFed;
   annotation (
     experiment(StartTime=0, StopTime=0.02, Tolerance=1e-6),
     __servolab(solver="exponential"),
@@ -45,8 +14,11 @@ through a switch-level H-bridge (lecture notes &sect;2.3, Fig. 2.3.7) from a DC 
 Additional outputs: <code>v_arm</code>, the armature terminal voltage, and
 <code>i_dc</code>, the supply current.</p>
 <p>Every switching edge is a time event, every diode turn-on/off a state event, both
-located exactly inside a co-simulation step. The plant uses the stiff (Rosenbrock)
-solver: an open switch and a blocking diode leave the armature inductance with a time
-constant of <code>L*Goff</code>, nanoseconds.</p>
+located exactly inside a co-simulation step. The plant uses the exact exponential solver
+(it is affine between events): an open switch and a blocking diode leave the armature
+inductance with a time constant of <code>L*Goff</code>, nanoseconds.</p>
+<p>Structure: the drive <a href=\"modelica://ServoLab.Drives.PWMBridgeFed\">Drives.PWMBridgeFed</a>
+with the load of <a href=\"modelica://ServoLab.Plants.BaseClasses.PartialJointDrive\">PartialJointDrive</a>;
+the drive's support is fixed.</p>
 </html>"));
 end PWMDrive;

@@ -3,16 +3,7 @@ model VoltageDrive "Voltage-driven DC motor, ideal gear and damped load inertia 
   import SI = ServoLab.SIunits;
 
   extends ServoLab.Plants.BaseClasses.PartialJointDrive;
-
-  input SI.Voltage u(start=0) "Armature voltage";
-
-  ServoLab.Electrical.SignalVoltage source "Armature voltage source";
-  ServoLab.Electrical.Ground ground "Electrical ground";
-equation
-  source.v = u;
-  connect(source.p, motor.p);
-  connect(motor.n, source.n);
-  connect(source.n, ground.p);
+  extends ServoLab.Drives.VoltageFed;
   annotation (
     experiment(StartTime=0, StopTime=0.1, Tolerance=1e-6, Interval=1e-4),
     Documentation(info="<html>
@@ -35,6 +26,11 @@ gear with reduction <code>r</code> (eq. 2.2.2, <code>w_l = w_m/r</code>,
 <tr><td>R, L, Kt, Im</td><td>parameter</td><td>Ohm, H, N.m/A, kg.m2</td><td>motor</td></tr>
 <tr><td>r, Il, b</td><td>parameter</td><td>1, kg.m2, N.m.s/rad</td><td>gear ratio, load inertia, bearing damping</td></tr>
 </table>
+<h4>Structure</h4>
+<p>The drive <a href=\"modelica://ServoLab.Drives.VoltageFed\">Drives.VoltageFed</a> (input
+<code>u</code>, motor, gear) with the load of
+<a href=\"modelica://ServoLab.Plants.BaseClasses.PartialJointDrive\">PartialJointDrive</a>; the
+drive's support is fixed.</p>
 <h4>Initial state</h4>
 <p>Everything starts at rest: armature current 0, motor angle and speed 0 (fixed); the load
 start values (0) are consistent with them through the gear.</p>
