@@ -4,8 +4,9 @@ The package is organised by role:
 
 * :mod:`servolab.compiler` -- Modelica (through rumoca) to FMI 2.0 FMUs: front-end
   adapter, flat model, passes, C code generation, packaging, manifest builds;
-* :mod:`servolab.sim` -- the plant layer (:class:`Plant`) and the co-simulation
-  master (:func:`cosimulate`);
+* :mod:`servolab.sim` -- the plant layer (:class:`Plant`), the co-simulation
+  master (:func:`cosimulate`) and the parameter-sweep engine (:func:`sweep`,
+  loaded on first use);
 * :mod:`servolab.analysis` -- step metrics, linearization, sampled-loop
   prediction, frequency responses, PWM ripple;
 * :mod:`servolab.control`, :mod:`servolab.sensors` -- digital controllers and
@@ -43,10 +44,11 @@ _LAZY = {
     "control": "servolab.control",
     "sensors": "servolab.sensors",
     "plotting": "servolab.plotting",
+    "sweep": "servolab.sim.sweep:sweep",
     "robot": "servolab.robot",
 }
 
-__all__ = ["__version__", "build_fmu", "build_all", "cosimulate", "CosimResult", "Plant",
+__all__ = ["__version__", "build_fmu", "build_all", "cosimulate", "CosimResult", "Plant", "sweep",
            "analysis", "compiler", "control", "sensors", "plotting",
            "ServoLabError", "ModelError", "UnsupportedError", "StructureError", "ToolchainError",
            "ConfigurationError", "CosimulationError", "ControllerError", "FMUError",
@@ -57,9 +59,10 @@ def __getattr__(name):
     module = _LAZY.get(name)
     if module is None:
         raise AttributeError(f"module 'servolab' has no attribute {name!r}")
+    module, _, attr = module.partition(":")     # "module:attr" names an attribute
     value = import_module(module)
-    if not module.endswith("." + name):
-        value = getattr(value, name)
+    if attr or not module.endswith("." + name):
+        value = getattr(value, attr or name)
     globals()[name] = value
     return value
 

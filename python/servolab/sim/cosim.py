@@ -25,6 +25,7 @@ With ``Ts = controller.sample_period`` and computation delay ``d``
   ``1e-9·Ts`` to a sampling or apply instant are merged into it.
 """
 
+import contextlib
 import math
 from pathlib import Path
 
@@ -368,6 +369,21 @@ def _call_controller(controller, t, y):
                               time=t, name=type(controller).__name__) from exc
 
 
+def _plant_for(fmu):
+    """A context giving the Plant to run on: a new instance of the file `fmu`
+    (freed afterwards), or `fmu` itself if it is a :class:`Plant` (reset if it
+    was initialized, its log cleared, left open for the next run)."""
+    if not isinstance(fmu, Plant):
+        return Plant(fmu)
+    if fmu.interface != "CoSimulation":
+        raise ConfigurationError(f"cosimulate needs a Co-Simulation instance, got a "
+                                 f"{fmu.interface} Plant of {fmu.model_name}", name="fmu")
+    if fmu.initialized:
+        fmu.reset()
+    fmu.log.clear()
+    return contextlib.nullcontext(fmu)
+
+
 def cosimulate(fmu, controller, stop_time=0.5, start_values=None, sensors=(), delay=0.0,
                output_interval=None, *, tolerance=None):
     """Run a sampled digital controller against a Co-Simulation FMU.
@@ -376,8 +392,11 @@ def cosimulate(fmu, controller, stop_time=0.5, start_values=None, sensors=(), de
 
     Parameters
     ----------
-    fmu : str or pathlib.Path
-        FMI 2.0 Co-Simulation FMU (or its extracted directory).
+    fmu : str, pathlib.Path or Plant
+        FMI 2.0 Co-Simulation FMU (or its extracted directory); or a
+        Co-Simulation :class:`Plant` to reuse (a sweep worker's instance): it
+        is reset first if it was initialized and stays open afterwards; the
+        results are the same as with a new instance.
     controller : object
         Has ``sample_period`` [s] and is callable as ``controller(t, y) ->
         {input_name: value}``; ``y`` maps every FMU output and every sensor
@@ -426,7 +445,7 @@ def cosimulate(fmu, controller, stop_time=0.5, start_values=None, sensors=(), de
     times, is_sample, is_apply = _time_grid(settings.n_samples, settings.sample_period,
                                             settings.delay, settings.stop_time,
                                             settings.output_interval)
-    with Plant(fmu) as plant:
+    with _plant_for(fmu) as plant:
         layout = _Layout(plant, sensors)
         for part in (controller, *sensors):
             if hasattr(part, "reset"):

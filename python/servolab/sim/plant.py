@@ -479,6 +479,11 @@ class Plant:
             self._event_iteration()
             self._call("initialization", self._fmu.enterContinuousTimeMode)
 
+    @property
+    def initialized(self) -> bool:
+        """True between :meth:`initialize` and :meth:`reset` (or :meth:`free`)."""
+        return self._initialized
+
     def reset(self) -> None:
         """``fmi2Reset``: back to the instantiated state; call :meth:`initialize` again."""
         self._call("reset", self._fmu.reset)
