@@ -164,3 +164,33 @@ def test_free_is_idempotent_and_plant_is_a_context_manager(fmu):
     plant.free()
     with Plant.open(fmu(VOLTAGE)) as again:
         assert again.time == 0.0
+
+
+ROUTING = """
+import gc, sys
+import fmpy
+from servolab import FMUError, Plant
+a, b = Plant(sys.argv[1]), Plant(sys.argv[1])
+try:
+    a.initialize({"L": 0.0})
+except FMUError:
+    pass
+b.initialize({"u": 1.0})
+assert any("inductance L" in m for m in a.log), list(a.log)
+assert not any("inductance L" in m for m in b.log), list(b.log)
+a.free(); b.free(); del a, b; gc.collect()
+# fmpy's printf proxy is process-wide: an FMU logging through other callbacks after the
+# plants are gone must not reach a freed callback (it crashed the process before)
+fmpy.simulate_fmu(sys.argv[1], fmi_type="CoSimulation", stop_time=0.01, debug_logging=True,
+                  logger=lambda *args: None)
+print("routed")
+"""
+
+
+def test_each_instance_gets_its_own_messages_and_freed_plants_leave_no_dangling_logger(fmu):
+    import subprocess
+    import sys
+
+    out = subprocess.run([sys.executable, "-c", ROUTING, str(fmu(VOLTAGE))], capture_output=True,
+                         text=True)
+    assert out.returncode == 0 and out.stdout.strip() == "routed", (out.returncode, out.stderr[-2000:])

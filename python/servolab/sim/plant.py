@@ -31,6 +31,7 @@ from __future__ import annotations
 import atexit
 import ctypes
 import hashlib
+import itertools
 import math
 import multiprocessing.util
 import os
@@ -163,7 +164,17 @@ multiprocessing.util.register_after_fork(_EXTRACTED, _register_cleanup)
 # ---- logger callbacks ------------------------------------------------------------------
 
 class _Logger:
-    """fmi2 callback functions whose logger collects the FMU's messages."""
+    """fmi2 callback functions whose logger collects one instance's messages.
+
+    fmpy's printf proxy (``addLoggerProxy``) keeps one Python logger per process,
+    so every instance is given the same process-wide callback, kept alive for the
+    life of the process, and its own ``componentEnvironment`` number, by which the
+    callback routes each message to the instance's deque.
+    """
+
+    _routes: dict[int, deque] = {}
+    _numbers = itertools.count(1)
+    _dispatch = None
 
     def __init__(self):
         from fmpy import calloc, free
@@ -174,10 +185,14 @@ class _Logger:
             fmi2CallbackLoggerTYPE,
         )
 
+        if _Logger._dispatch is None:
+            _Logger._dispatch = fmi2CallbackLoggerTYPE(_Logger._log)
+        self.number = next(_Logger._numbers)
         self.messages = deque(maxlen=LOG_LINES)
+        _Logger._routes[self.number] = self.messages
         self.callbacks = fmi2CallbackFunctions()
-        self._logger = fmi2CallbackLoggerTYPE(self._log)
-        self.callbacks.logger = self._logger
+        self.callbacks.logger = _Logger._dispatch
+        self.callbacks.componentEnvironment = self.number
         self.callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
         self.callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
         try:
@@ -187,11 +202,19 @@ class _Logger:
         except Exception:  # pragma: no cover - proxy not available on this platform
             pass
 
-    def _log(self, env, instance, status, category, message):
+    def close(self):
+        """Stop routing messages (after the instance is freed)."""
+        _Logger._routes.pop(self.number, None)
+
+    @staticmethod
+    def _log(env, instance, status, category, message):
+        messages = _Logger._routes.get(env or 0)
+        if messages is None:
+            return
         label = _STATUS[status] if 0 <= status < len(_STATUS) else str(status)
         text = message.decode("utf-8", "replace") if message else ""
         cat = category.decode("utf-8", "replace") if category else ""
-        self.messages.append(f"[{label}] {cat}: {text}" if cat else f"[{label}] {text}")
+        messages.append(f"[{label}] {cat}: {text}" if cat else f"[{label}] {text}")
 
 
 def _fmu_error(exc, t, log, what):
@@ -492,18 +515,19 @@ class Plant:
 
     def free(self) -> None:
         """Terminate (if initialized) and free the instance; safe to call twice."""
-        if not getattr(self, "_instantiated", False):
-            return
-        try:
-            if self._initialized:
-                self._fmu.terminate()
-        except Exception:
-            pass        # freeing must go on; the instance is gone either way
-        try:
-            self._fmu.freeInstance()
-        except Exception:
-            pass
-        self._instantiated = self._initialized = False
+        if getattr(self, "_instantiated", False):
+            try:
+                if self._initialized:
+                    self._fmu.terminate()
+            except Exception:
+                pass        # freeing must go on; the instance is gone either way
+            try:
+                self._fmu.freeInstance()
+            except Exception:
+                pass
+            self._instantiated = self._initialized = False
+        if getattr(self, "_logger", None) is not None:
+            self._logger.close()
 
     def __enter__(self) -> Plant:
         return self
