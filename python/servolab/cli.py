@@ -48,12 +48,21 @@ def _regress(args):
         raise SystemExit(status)
 
 
+def _sweep(args):
+    from .sim.sweep_run import run_spec
+
+    run_spec(args.spec, args.out, workers=args.workers, scheduler=args.scheduler,
+             dask_local=args.dask_local, serial=args.serial, resume=args.resume,
+             fresh=args.fresh, rerun_failed=args.rerun_failed, progress=not args.no_progress)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line; returns the exit status.
 
     Sub-commands: ``build`` (all plants of the manifest, or one model with
-    ``--model``) and ``demo`` (build, co-simulate a VoltageDrive voltage
-    step, plot it).  A :class:`~servolab.ServoLabError` is printed as one
+    ``--model``), ``demo`` (build, co-simulate a VoltageDrive voltage
+    step, plot it), ``regress`` and ``sweep`` (a parameter sweep from a TOML
+    file).  A :class:`~servolab.ServoLabError` is printed as one
     line ``servolab: error: ...`` on stderr instead of a traceback.
 
     Parameters
@@ -94,6 +103,20 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--junit", metavar="FILE", help="write JUnit XML (one test case per case and signal)")
     p.add_argument("--manifest", help="manifest to build model cases from (overrides the cases file's)")
     p.set_defaults(run=_regress)
+
+    p = sub.add_parser("sweep", help="run a parameter sweep described by a TOML file")
+    p.add_argument("spec", help="the sweep file (see the README, 'Parameter sweeps')")
+    p.add_argument("--out", required=True, help="output directory: the store, results.csv/.parquet, plots")
+    p.add_argument("--workers", type=int, help="worker processes (default: the machine's cores)")
+    where = p.add_mutually_exclusive_group()
+    where.add_argument("--scheduler", metavar="tcp://HOST:PORT", help="run on this Dask scheduler")
+    where.add_argument("--dask-local", type=int, metavar="N", help="run on a Dask LocalCluster of N workers")
+    where.add_argument("--serial", action="store_true", help="run in this process")
+    p.add_argument("--resume", action="store_true", help="continue the sweep stored in --out")
+    p.add_argument("--fresh", action="store_true", help="start the sweep stored in --out over")
+    p.add_argument("--rerun-failed", action="store_true", help="with --resume: run failed points again")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.set_defaults(run=_sweep)
 
     args = parser.parse_args(argv)
     try:

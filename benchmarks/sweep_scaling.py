@@ -1,0 +1,115 @@
+"""Scaling of the sweep engine (targets: >= 1.8x on 2 cores with processes, >= 1.6x on a Dask
+LocalCluster, engine overhead <= 10 % of a bare co-simulation per point).
+
+Run: OPENBLAS_NUM_THREADS=1 python benchmarks/sweep_scaling.py [points] [stop_time]
+
+The sweep: `points` (default 200) co-simulations of fmus/AveragedDrive.fmu (built with
+`servolab build` if missing or stale) under a 1 kHz PI speed loop, `stop_time` (0.5 s) each,
+over a kp x ki grid; metrics RMS error, final speed, current ripple.  Timed, side by side:
+
+* bare:       servolab.cosimulate on the FMU file, point after point (a new instance each);
+* serial:     servolab.sweep(executor="serial") -- one reused instance;
+* processes:  servolab.sweep(executor="processes", workers=2), worker start-up included;
+* dask:       servolab.sweep(executor=Client(LocalCluster(2 workers x 1 thread))), the
+              cluster's start-up excluded (printed apart), first (cold) and second run.
+
+Prints wall times, points per second, the speed-ups over serial and the engine's overhead
+per point: serial sweep vs bare, and vs a bare loop that also reuses one instance.
+"""
+
+import os
+import sys
+import time
+from pathlib import Path
+
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+import numpy as np  # noqa: E402
+
+import servolab  # noqa: E402
+from servolab.compiler.manifest import build_all  # noqa: E402
+from servolab.control import PI  # noqa: E402
+from servolab.sim.cases import CosimCase, Final, Ripple, RMSError  # noqa: E402
+from servolab.sim.sweep import sweep_points  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[1]
+PROCESS_TARGET, DASK_TARGET, OVERHEAD_TARGET = 1.8, 1.6, 0.10
+BASE = dict(kp=0.02, ki=0.5, sample_period=1e-3, setpoint=10.0, measurement="w_l",
+            command="m", u_min=-1.0, u_max=1.0)
+
+
+def grid(n):
+    n_ki = 10 if n % 10 == 0 else 1
+    return {"kp": [float(v) for v in np.geomspace(0.005, 0.2, n // n_ki)],
+            "ki": [float(v) for v in np.geomspace(0.1, 5.0, n_ki)]}
+
+
+def bare(fmu, points, stop_time, reuse):
+    plant = servolab.Plant(fmu) if reuse else None
+    start = time.perf_counter()
+    for p in points:
+        servolab.cosimulate(plant or fmu, PI(**{**BASE, **p}), stop_time)
+    wall = time.perf_counter() - start
+    if plant is not None:
+        plant.free()
+    return wall
+
+
+def timed(case, g, **kw):
+    start = time.perf_counter()
+    table = servolab.sweep(case, g, progress=False, **kw)
+    return time.perf_counter() - start, table
+
+
+def main(n=200, stop_time=0.5):
+    from distributed import Client, LocalCluster
+
+    fmu = next(p for p in build_all(ROOT / "fmus" / "manifest.toml", log=lambda line: None)
+               if p.name == "AveragedDrive.fmu")
+    g = grid(n)
+    case = CosimCase(fmu, PI, BASE, stop_time=stop_time,
+                     metrics=[RMSError("w_l", 10.0, after=0.25), Final("w_l"), Ripple("i")])
+    pts = sweep_points(g)
+    n_bare = min(len(pts), 40)
+    t_bare = bare(fmu, pts[:n_bare], stop_time, reuse=False) / n_bare
+    t_reuse = bare(fmu, pts[:n_bare], stop_time, reuse=True) / n_bare
+    t_serial, serial = timed(case, g, executor="serial")
+    t_proc, procs = timed(case, g, executor="processes", workers=2)
+    t0 = time.perf_counter()
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                      dashboard_address=None) as cluster, Client(cluster) as client:
+        t_cluster = time.perf_counter() - t0
+        t_dask, dask = timed(case, g, executor=client)
+        t_dask2, _ = timed(case, g, executor=client)
+    cols = [c for c in serial.columns if c != "seconds"]
+    identical = serial[cols].equals(procs[cols]) and serial[cols].equals(dask[cols])
+    n = len(pts)
+    per_point = t_serial / n
+    print(f"{n} points of AveragedDrive + PI (1 kHz), {stop_time:g} s each, 2 cores "
+          f"(OPENBLAS_NUM_THREADS={os.environ.get('OPENBLAS_NUM_THREADS')})")
+    print(f"  bare cosimulate (new instance):  {t_bare * 1e3:7.2f} ms/point")
+    print(f"  bare cosimulate (reused plant):  {t_reuse * 1e3:7.2f} ms/point")
+    rows = [("serial", t_serial, 1.0, None), ("processes (2)", t_proc, t_serial / t_proc,
+                                              PROCESS_TARGET),
+            ("dask LocalCluster (2), cold", t_dask, t_serial / t_dask, DASK_TARGET),
+            ("dask LocalCluster (2), warm", t_dask2, t_serial / t_dask2, DASK_TARGET)]
+    print(f"  {'executor':30s} {'wall [s]':>9s} {'points/s':>9s} {'speed-up':>9s}  target")
+    for name, wall, speedup, target in rows:
+        verdict = "" if target is None else (f">= {target:g}x " +
+                                             ("met" if speedup >= target else "MISSED"))
+        print(f"  {name:30s} {wall:9.2f} {n / wall:9.1f} {speedup:8.2f}x  {verdict}")
+    print(f"  (Dask cluster start-up, not included: {t_cluster:.2f} s)")
+    over_bare = per_point / t_bare - 1
+    over_reuse = per_point / t_reuse - 1
+    print(f"  engine overhead per point (serial sweep {per_point * 1e3:.2f} ms): "
+          f"{over_bare * 100:+.1f} % vs bare cosimulate, {over_reuse * 100:+.1f} % vs a bare "
+          f"loop on a reused plant (target <= {OVERHEAD_TARGET * 100:g} %: "
+          f"{'met' if over_reuse <= OVERHEAD_TARGET else 'MISSED'})")
+    print(f"  tables identical (serial = processes = dask, all columns but seconds): {identical}")
+    return {"bare": t_bare, "reuse": t_reuse, "serial": t_serial, "processes": t_proc,
+            "dask": t_dask, "dask_warm": t_dask2, "identical": identical}
+
+
+if __name__ == "__main__":
+    args = sys.argv[1:]
+    main(int(args[0]) if args else 200, float(args[1]) if len(args) > 1 else 0.5)
