@@ -10,7 +10,9 @@ gate edge) and the peak-to-peak current ripple is measured, for
 in bipolar and unipolar modulation (sawtooth and triangle carriers), against the
 notes' linear formulas (bipolar Δi = 2·Vdc·d(1−d)/(L·f), d = (1+m)/2; unipolar
 Δi = Vdc·|m|(1−|m|)/(L·f) sawtooth, half that at 2f with the triangle) and the
-exact RL form (see ``pwm_common``).  Plus the two current traces of Fig 2.3.4:
+exact RL form (see ``pwm_common``), the measured points through the sweep engine
+(``servolab.sweep`` with a ``PlantCase``, one reused plant instance per worker).  Plus the
+two current traces of Fig 2.3.4:
 T_e = L/R ≫ T_pwm (smooth current) and T_e ≪ T_pwm (zigzag).
 
 Writes ``pwm_ripple.png``, ``pwm_ripple.csv`` (every measured point with both
@@ -24,9 +26,11 @@ from pathlib import Path
 
 import numpy as np
 
+import servolab
 from servolab import Plant, examples
 from servolab.analysis import ripple
 from servolab.plotting import pyplot, save_figure
+from servolab.sim.cases import PlantCase
 from servolab.tables import print_table, write_csv
 
 MANIFEST = Path(__file__).resolve().parents[1] / "fmus" / "manifest.toml"
@@ -40,25 +44,50 @@ HEADER = ["sweep", "pwm_mode", "carrier", "m", "f_pwm_Hz", "L_H", "ripple_measur
           "ripple_linear_A", "ripple_exact_A", "rel_error_vs_exact", "rel_error_vs_linear"]
 
 
-def measure_ripple(fmu, m, pwm_mode, carrier, f, L, n=200, R=R, Ron=RON, Vdc=VDC,
-                   tolerance=1e-8, periods=1):
-    """(ripple, t, i, v_arm) at the locked-rotor periodic steady state."""
+def _measure(d, m, pwm_mode, carrier, f, L, n, R, Ron, periods):
+    """(ripple, t, i, v_arm) on the initialized locked-rotor plant `d`."""
     T = 1.0 / f
     k0 = ripple.steady_periods(L, R + 2 * Ron, T)
-    params = dict(Il=1e9, m=m, pwm_mode=pwm_mode, carrier=carrier, f_pwm=f, L=L, R=R,
-                  Ron=Ron, Vdc=Vdc)
-    with Plant.open(fmu, params, tolerance=tolerance) as d:
-        d.step_to(k0 * T)                       # one step across the whole transient
-        ed = ripple.edges(m, pwm_mode, carrier, T)
-        times = np.concatenate([ripple.period_grid((k0 + j) * T, T, n, ed) for j in range(periods)])
-        y = d.sample(times, ["i", "v_arm"])
+    d.step_to(k0 * T)                           # one step across the whole transient
+    ed = ripple.edges(m, pwm_mode, carrier, T)
+    times = np.concatenate([ripple.period_grid((k0 + j) * T, T, n, ed) for j in range(periods)])
+    y = d.sample(times, ["i", "v_arm"])
     last = times > (k0 + periods - 1) * T       # ripple of the last period
     i = y[last, 0]
     return float(i.max() - i.min()), times, y[:, 0], y[:, 1]
 
 
-def run(out_dir, show=False, fmu=None, quick=False):
-    """Run the study; returns ``{"rows": rows, "max_rel_error": worst error vs the exact form}``."""
+def measure_ripple(fmu, m, pwm_mode, carrier, f, L, n=200, R=R, Ron=RON, Vdc=VDC,
+                   tolerance=1e-8, periods=1):
+    """(ripple, t, i, v_arm) at the locked-rotor periodic steady state."""
+    params = dict(Il=1e9, m=m, pwm_mode=pwm_mode, carrier=carrier, f_pwm=f, L=L, R=R,
+                  Ron=Ron, Vdc=Vdc)
+    with Plant.open(fmu, params, tolerance=tolerance) as d:
+        return _measure(d, m, pwm_mode, carrier, f, L, n, R, Ron, periods)
+
+
+def ripple_point(plant, point):
+    """Sweep case (servolab.sim.cases.PlantCase): the measured ripple of one point."""
+    p = point
+    return {"ripple_measured_A": _measure(plant, p["m"], p["pwm_mode"], p["carrier"], p["f_pwm"],
+                                          p["L"], 200, R, RON, 1)[0]}
+
+
+def _points(configs, freqs, inds):
+    pts = []
+    for mode, car, _ in configs:
+        pts += [{"sweep": "f_pwm", "pwm_mode": mode, "carrier": car, "m": M, "f_pwm": f, "L": L0}
+                for f in freqs]
+        pts += [{"sweep": "L", "pwm_mode": mode, "carrier": car, "m": M, "f_pwm": 20e3, "L": L}
+                for L in inds]
+    return pts
+
+
+def run(out_dir, show=False, fmu=None, quick=False, executor="processes", workers=None):
+    """Run the study; returns ``{"rows": rows, "max_rel_error": worst error vs the exact form}``.
+
+    The measured points run through the sweep engine (`executor`, `workers`:
+    see :func:`servolab.sweep`)."""
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     fmu = examples.plant_fmu("PWMDrive", MANIFEST, fmu)
@@ -68,14 +97,15 @@ def run(out_dir, show=False, fmu=None, quick=False):
     configs = CONFIGS[::3] if quick else CONFIGS
     Rt = R + 2 * RON
 
-    rows = []
-    for mode, car, _ in configs:
-        for f in freqs:
-            meas = measure_ripple(fmu, M, mode, car, f, L0)[0]
-            rows.append(["f_pwm", mode, car, M, f, L0, meas])
-        for L in inds:
-            meas = measure_ripple(fmu, M, mode, car, 20e3, L)[0]
-            rows.append(["L", mode, car, M, 20e3, L, meas])
+    case = PlantCase(fmu, ripple_point, dict(Il=1e9, R=R, Ron=RON, Vdc=VDC), tolerance=1e-8,
+                     extra_axes=["sweep"])
+    table = servolab.sweep(case, points=_points(configs, freqs, inds), executor=executor,
+                           workers=workers, progress=False)
+    failed = table[table.status != "ok"]
+    if len(failed):
+        raise RuntimeError(f"ripple points failed: {failed['error'].tolist()}")
+    rows = [[r.sweep, int(r.pwm_mode), int(r.carrier), r.m, r.f_pwm, r.L, r.ripple_measured_A]
+            for r in table.itertuples()]
     for r in rows:
         _, mode, car, m, f, L, meas = r
         lin = ripple.ripple_linear(m, mode, car, VDC, L, f)
@@ -140,7 +170,7 @@ def run(out_dir, show=False, fmu=None, quick=False):
 
     n = max(len(tr[4]) for tr in traces)
     header, cols = [], []
-    for title, L, f, rip, t, i, v in traces:
+    for title, _L, _f, _rip, t, i, v in traces:
         tag = "smooth" if "smooth" in title else "zigzag"
         for name, arr in (("time_s", t), ("i_A", i), ("v_arm_V", v)):
             header.append(f"{tag}_{name}")

@@ -5,7 +5,8 @@ For every (Ts, delay): the python-control prediction (exact discrete loop) gives
 the step response at the samples, the closed-loop poles and the phase margin;
 the co-simulation gives the step response (samples and fine trace) and, for
 stable loops, a phase margin measured from loop-gain sine fits at five
-frequencies around the predicted crossover (interpolated to |L| = 1).  The
+frequencies around the predicted crossover (interpolated to |L| = 1).  The step responses
+run through the sweep engine (``servolab.sweep``, one reused plant per worker).  The
 stability boundary (largest |pole| = 1) is located by bisection on Ts for every
 delay.  Writes ``sampling_delay.png`` and ``sampling_delay.csv``.
 
@@ -21,6 +22,7 @@ import numpy as np
 import servolab
 from servolab import analysis, examples
 from servolab.plotting import pyplot, save_figure
+from servolab.sim.cases import CosimCase
 from servolab.tables import print_table, write_csv
 
 MANIFEST = Path(__file__).resolve().parents[1] / "fmus" / "manifest.toml"
@@ -82,10 +84,29 @@ def _diverging(t, e):
     return bool(q4 > q2)
 
 
+def cosimulations(fmu, sample_periods, delay_fractions, step, stop_time, executor="processes",
+                  workers=None):
+    """The step responses over delay fraction x sample period through the sweep engine:
+    the table (rows in that order) with the kept samples and trace of the measurement."""
+    case = CosimCase(fmu, examples.position_controller, {"setpoint": step}, stop_time=stop_time,
+                     keep=[MEASURED], keep_samples=[MEASURED])
+    table = servolab.sweep(case, {"delay_fraction": [float(f) for f in delay_fractions],
+                                  "sample_period": [float(t) for t in sample_periods]},
+                           executor=executor, workers=workers, progress=False)
+    failed = table[table.status != "ok"]
+    if len(failed):
+        raise RuntimeError(f"co-simulations failed: {failed['error'].tolist()}")
+    return table
+
+
 def run(out_dir, show=False, fmu=None, sample_periods=SAMPLE_PERIODS,
-        delay_fractions=DELAY_FRACTIONS, step=0.02, stop_time=0.3, measure_margin=True):
+        delay_fractions=DELAY_FRACTIONS, step=0.02, stop_time=0.3, measure_margin=True,
+        executor="processes", workers=None):
     """Run the study; returns ``{"rows": rows, "boundary": {frac: Ts or None},
-    "max_error_pct": worst sample difference over the stable runs}``."""
+    "max_error_pct": worst sample difference over the stable runs}``.
+
+    The co-simulated step responses run through the sweep engine (`executor`,
+    `workers`: see :func:`servolab.sweep`)."""
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     fmu = examples.plant_fmu("VoltageDrive", MANIFEST, fmu)
@@ -93,41 +114,41 @@ def run(out_dir, show=False, fmu=None, sample_periods=SAMPLE_PERIODS,
     plt = pyplot(show)
     sample_periods = np.asarray(sample_periods, dtype=float)
 
+    table = cosimulations(fmu, sample_periods, delay_fractions, step, stop_time, executor,
+                          workers)
+    kept = table.attrs["arrays"]
     rows, worst = [], 0.0
-    for frac in delay_fractions:
-        for Ts in sample_periods:
-            delay = frac * Ts
-            ctrl = examples.position_controller(Ts, setpoint=step)
-            pred = analysis.predict_loop(plant, ctrl, Ts, delay)
-            rho = float(np.max(np.abs(pred.poles)))
-            gm, pm, wpc, wgc = pred.margins()
-            res = servolab.cosimulate(fmu, ctrl, stop_time=stop_time, delay=delay,
-                                   output_interval=Ts / 10)
-            s, tr = res.samples, res.trace
-            t, y_pred, _ = analysis.predict_step(pred, len(s), step)
-            y = s[MEASURED]
-            scale = max(abs(step), float(np.max(np.abs(y_pred))))
-            err = float(np.max(np.abs(y - y_pred)) / scale * 100)
-            stable_c = not _diverging(s["time"], y - step)
-            if pred.stable:
-                worst = max(worst, err)
-            m_p = analysis.step_metrics(t, y_pred, reference=step, final_value=step)
-            m_c = analysis.step_metrics(s["time"], y, reference=step, final_value=step)
-            m_t = analysis.step_metrics(tr["time"], tr[MEASURED], reference=step,
-                                        final_value=step)
-            pm_c = math.nan
-            if measure_margin and pred.stable and stable_c and np.isfinite(wgc):
-                sigma = -math.log(rho) / Ts if rho > 0 else 1e3
-                settle = min(max(6.0 / sigma, 0.1), 1.5)
-                pm_c = measured_phase_margin(fmu, Ts, delay, wgc / (2 * np.pi), settle)
-            nan = math.nan
-            ok_p, ok_c = pred.stable, stable_c
-            rows.append([float(Ts), float(frac), float(delay), int(ok_p), int(ok_c), rho,
-                         m_p.overshoot if ok_p else nan, m_c.overshoot if ok_c else nan,
-                         m_t.overshoot if ok_c else nan,
-                         m_p.settling_time if ok_p else nan, m_c.settling_time if ok_c else nan,
-                         m_t.settling_time if ok_c else nan, pm, pm_c,
-                         wgc / (2 * np.pi), err])
+    for k, (frac, Ts) in enumerate((f, t) for f in delay_fractions for t in sample_periods):
+        delay = frac * Ts
+        ctrl = examples.position_controller(Ts, setpoint=step)
+        pred = analysis.predict_loop(plant, ctrl, Ts, delay)
+        rho = float(np.max(np.abs(pred.poles)))
+        gm, pm, wpc, wgc = pred.margins()
+        s, tr = kept[k]["samples"], kept[k]["trace"]
+        t, y_pred, _ = analysis.predict_step(pred, len(s), step)
+        y = s[MEASURED]
+        scale = max(abs(step), float(np.max(np.abs(y_pred))))
+        err = float(np.max(np.abs(y - y_pred)) / scale * 100)
+        stable_c = not _diverging(s["time"], y - step)
+        if pred.stable:
+            worst = max(worst, err)
+        m_p = analysis.step_metrics(t, y_pred, reference=step, final_value=step)
+        m_c = analysis.step_metrics(s["time"], y, reference=step, final_value=step)
+        m_t = analysis.step_metrics(tr["time"], tr[MEASURED], reference=step,
+                                    final_value=step)
+        pm_c = math.nan
+        if measure_margin and pred.stable and stable_c and np.isfinite(wgc):
+            sigma = -math.log(rho) / Ts if rho > 0 else 1e3
+            settle = min(max(6.0 / sigma, 0.1), 1.5)
+            pm_c = measured_phase_margin(fmu, Ts, delay, wgc / (2 * np.pi), settle)
+        nan = math.nan
+        ok_p, ok_c = pred.stable, stable_c
+        rows.append([float(Ts), float(frac), float(delay), int(ok_p), int(ok_c), rho,
+                     m_p.overshoot if ok_p else nan, m_c.overshoot if ok_c else nan,
+                     m_t.overshoot if ok_c else nan,
+                     m_p.settling_time if ok_p else nan, m_c.settling_time if ok_c else nan,
+                     m_t.settling_time if ok_c else nan, pm, pm_c,
+                     wgc / (2 * np.pi), err])
     boundary = {frac: stability_boundary(plant, frac, float(sample_periods.min()),
                                          float(sample_periods.max()))
                 for frac in delay_fractions}

@@ -183,15 +183,23 @@ def test_unknown_and_ambiguous_axes_are_rejected_before_any_run(fmu, tmp_path):
 
 
 def test_non_picklable_case_with_processes_says_how_to_fix_it():
-    with pytest.raises(ConfigurationError, match=r"top level of a module.*executor='serial'"):
-        servolab.sweep(lambda p: {"x": 1}, {"k": [1]}, executor="processes")
+    import threading
 
-    def nested(point):
-        return {"x": 1}
+    lock = threading.Lock()
 
-    with pytest.raises(ConfigurationError, match="cannot be sent to worker processes"):
-        servolab.sweep(nested, {"k": [1]}, executor="processes")
-    assert servolab.sweep(nested, {"k": [1]}, executor="serial", progress=False).loc[0, "x"] == 1
+    def locked(point):
+        with lock:
+            return {"x": point["k"]}
+
+    with pytest.raises(ConfigurationError, match=r"cannot be sent to worker processes .*lock.*"
+                                                 r"create those inside the case.*"
+                                                 r"executor='serial'"):
+        servolab.sweep(locked, {"k": [1]}, executor="processes")
+    assert servolab.sweep(locked, {"k": [1]}, executor="serial", progress=False).loc[0, "x"] == 1
+    # lambdas and nested functions travel by value (cloudpickle)
+    table = servolab.sweep(lambda p: {"x": 2 * p["k"]}, {"k": [1, 2]}, executor="processes",
+                           workers=2, progress=False)
+    assert list(table["x"]) == [2, 4]
 
 
 def test_raising_dying_and_hanging_points_fail_while_the_others_complete():

@@ -154,6 +154,11 @@ def run_chunk(case: Any, chunk: Sequence[tuple[int, dict, int]]) -> list[dict[st
 def check_picklable(case: Any) -> bytes:
     """The pickled case, or a ConfigurationError telling how to make it picklable.
 
+    Tries :mod:`pickle` first (functions and classes by reference), then
+    cloudpickle (by value: lambdas, nested functions, modules loaded from a
+    file that the workers cannot import); what neither can pickle (a lock, an
+    open file, a live :class:`~servolab.Plant`, a generator) is an error.
+
     Parameters
     ----------
     case : callable
@@ -165,14 +170,21 @@ def check_picklable(case: Any) -> bytes:
     """
     try:
         return pickle.dumps(case, protocol=pickle.HIGHEST_PROTOCOL)
+    except Exception:
+        pass
+    try:
+        import cloudpickle
+
+        return cloudpickle.dumps(case, protocol=pickle.HIGHEST_PROTOCOL)
     except Exception as exc:
         name = getattr(case, "__qualname__", type(case).__name__)
         raise ConfigurationError(
             f"the case {name!r} cannot be sent to worker processes ({type(exc).__name__}: "
-            f"{exc}). Make it picklable: a function defined at the top level of a module "
-            f"(not a lambda or a function nested in another), or a servolab.sim.cases "
-            f"CosimCase/PlantCase whose controller, sensors and metrics are such functions or "
-            f"classes; or run it with executor='serial'", name="case") from exc
+            f"{exc}). Make it picklable: keep no open files, locks, threads, generators or "
+            f"live Plant/FMU instances in it or in the variables it uses -- create those inside "
+            f"the case for each point (servolab.sim.cases.CosimCase/PlantCase carry the FMU as "
+            f"bytes and reuse one plant per worker) -- or run it with executor='serial'",
+            name="case") from exc
 
 
 # ---- serial ------------------------------------------------------------------------------
