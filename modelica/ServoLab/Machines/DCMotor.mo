@@ -13,7 +13,7 @@ model DCMotor "Permanent-magnet brushed DC motor: armature R-L circuit, EMF and 
   ServoLab.Electrical.Resistor resistor(final R=R) "Armature resistance";
   ServoLab.Electrical.Inductor inductor(final L=L, i(start=0, fixed=true)) "Armature inductance";
   ServoLab.Electrical.EMF emf(final Kt=Kt) "Electro-mechanical converter";
-  ServoLab.Rotational.Inertia rotor(final J=Im, phi(start=0, fixed=true), w(start=0, fixed=true)) "Rotor inertia";
+  ServoLab.Rotational.Inertia rotor(final J=Im, phi(start=0), w(start=0)) "Rotor inertia";
 
   SI.Current i = inductor.i "Armature current (from p to n)";
   SI.Voltage v = p.v - n.v "Armature terminal voltage u";
@@ -45,8 +45,9 @@ frame, or to the body the motor is mounted on (a motor on a robot link). <code>p
 <code>w</code> are the rotor angle and speed relative to the stator, as an encoder on the motor
 measures them; the rotor inertia <code>Im</code> acts on its absolute motion
 (<code>rotor.phi</code>).</p>
-<p>The rotor starts at rest (<code>phi = 0</code>, <code>w = 0</code>, fixed) with zero
-armature current (fixed).</p>
+<p>The armature current starts at 0 (fixed). The rotor's start values are 0 but not fixed:
+mounted alone they are the initial state (at rest); in a mechanism whose states are other
+coordinates (the joints of an arm) the rotor starts where the mechanism puts it.</p>
 <p>Default parameters are of a 12 V, ~17 W coreless (ironless) brushed DC motor of 23 mm
 diameter; they are approximately the catalogue values of a Faulhaber 2342 S 012 CR
 (R = 1.9 Ohm, L = 65 uH, Kt = 13.4 mN.m/A, rotor inertia 5.8 g.cm2; no-load speed
