@@ -120,6 +120,23 @@ def test_free_swing_matches_closed_form_cs_and_me(fmu, tube, pose):
              kind="ME/closed form")
 
 
+@pytest.mark.parametrize("changed", [dict(g=0.0), dict(g=3.0, l1=0.4, lc1=0.1),
+                                     dict(m2=1.5, lc2=0.2, I2=0.01, l2=0.3)], ids=str)
+def test_changed_parameters_match_closed_form(fmu, tube, changed):
+    """Parameters set through start values reach every equation (gravity, lengths, masses)."""
+    p = dict(P, **changed)
+    times = np.linspace(0.0, 2.0, 201)
+    x0 = [0.3, 0.5, 0.0, 0.0]
+    sol = solve_ivp(closed_form_rhs(lambda t: (0.5, -0.2), p=p), (0, 2.0), x0, t_eval=times,
+                    method="DOP853", rtol=1e-12, atol=1e-12)
+    with Plant.open(fmu(ARM), {**start_values(x0), **changed, "tau1": 0.5, "tau2": -0.2},
+                    tolerance=TOL) as arm:
+        cs = np.vstack([arm.get(STATES), arm.sample(times[1:], STATES)]).T
+    for k, name in enumerate(STATES):
+        tube("TwoLinkArm", f"CS {changed}: {name}", times, sol.y[k], times, cs[k],
+             kind="CS/closed form")
+
+
 def test_time_varying_torques_match_closed_form(fmu, tube):
     """Torques held over 1 ms steps in CS; the reference holds the same values (ZOH)."""
     dt = 1e-3
@@ -200,4 +217,4 @@ def test_states_are_the_joint_coordinates_and_the_fmu_is_valid(fmu):
     with Plant(path) as arm:
         assert sorted(arm.state_names) == ["elbow.phi", "elbow.w", "shoulder.phi", "shoulder.w"]
         assert arm.info("q1").unit == "rad" and arm.info("vx").unit == "m/s"
-        assert arm.names("input") == ["tau1", "tau2", "F_x", "F_y"]
+        assert sorted(arm.names("input")) == ["F_x", "F_y", "tau1", "tau2"]

@@ -14,7 +14,10 @@ equation
   a = der(v);
   w = der(frame_a.phi);
   z = der(w);
-  m*(a - world.g*world.n) = {frame_a.fx, frame_a.fy} "Newton: the weight m*g*n acts on the centre of mass";
+  // Newton, written per component: rumoca 0.10.2 folds parameters in whole-array products
+  // (world.g*world.n) to their default values
+  m*(a[1] - world.g*world.n[1]) = frame_a.fx "Newton along x: the weight m*g*n acts on the centre of mass";
+  m*(a[2] - world.g*world.n[2]) = frame_a.fy "Newton along y";
   I*z = frame_a.t "Euler about the centre of mass";
   annotation (Documentation(info="<html>
 <p>Newton's and Euler's equations of a rigid body in the plane (Asada ch. 7.1): the cut force at

@@ -1,0 +1,173 @@
+"""Plants.TwoAxisRobot (the arm with a geared DC motor in each joint) and joint control of
+the arm FMUs.
+
+Independent references: the energy of the drive-and-arm system written here from the
+geometry (links as in test_arm, rotor and drive-2 housing kinetic energies, magnetic energy
+of the armatures), the single-joint plant VoltageDrive, the encoder count formula, and the
+lecture-note closed form for the computed-torque model.
+"""
+
+import math
+
+import numpy as np
+import pytest
+
+import servolab
+from servolab import Plant, analysis
+from servolab.control import PD
+from servolab.robot import arm as arm_model
+from servolab.robot.control import ComputedTorque
+from servolab.robot.trajectory import PointToPoint
+from servolab.sensors import QuadratureEncoder
+
+from test_arm import P
+from test_arm import energy as arm_energy
+
+ROBOT = "ServoLab.Plants.TwoAxisRobot"
+ARM = "ServoLab.Plants.TwoLinkArm"
+DRIVE = dict(R=1.9, L=65e-6, Kt=13.4e-3, Im=5.8e-7, r=66.0)
+M_D2, I_D2 = 0.15, 2e-5          # drive 2 housing (PartialTwoAxisRobot defaults)
+NAMES = ["q1", "q2", "w1", "w2", "i1", "i2"]
+
+
+def total_energy(q1, q2, w1, w2, i1, i2, g=P["g"]):
+    """Links + rotors (rotor 1 turns at r*w1, rotor 2 at w1 + r*w2 absolute) + drive 2's
+    housing at the elbow + the armatures' magnetic energy."""
+    r, Im, L, l1 = DRIVE["r"], DRIVE["Im"], DRIVE["L"], P["l1"]
+    links = arm_energy(q1, q2, w1, w2, dict(P, g=g))
+    rotors = 0.5 * Im * (r * w1) ** 2 + 0.5 * Im * (w1 + r * w2) ** 2
+    housing = 0.5 * M_D2 * (l1 * w1) ** 2 + 0.5 * I_D2 * w1 ** 2 + M_D2 * g * l1 * np.sin(q1)
+    return links + rotors + housing + 0.5 * L * (i1 ** 2 + i2 ** 2)
+
+
+def test_energy_balance_over_a_move(fmu):
+    """Electrical energy in (sum of u*i dt) = change of the stored energy + R i^2 losses (no
+    damping), to 1e-6 relative: checks the reaction torque of drive 2 on link 1 and the
+    reflected rotor inertias."""
+    from scipy.integrate import simpson
+
+    def grid(t0, t1):    # 1 us steps while the armature current settles (L/R = 34 us)
+        return np.concatenate([t0 + np.arange(0, 500) * 1e-6, np.arange(t0 + 5e-4, t1 + 1e-12, 2e-5)])
+
+    segments = [(grid(0.0, 0.2), (6.0, -3.0)), (grid(0.2, 0.5), (-4.0, 5.0))]
+    e_in = losses = 0.0
+    traces = []
+    with Plant.open(fmu(ROBOT), {"q1_0": 0.2, "q2_0": 0.6}, tolerance=1e-10) as robot:
+        for times, voltages in segments:
+            robot.set_values(dict(zip(["u1", "u2"], voltages)))
+            y = np.vstack([robot.get(NAMES), robot.sample(times[1:], NAMES)]).T
+            e_in += simpson(voltages[0] * y[4] + voltages[1] * y[5], x=times)
+            losses += simpson(DRIVE["R"] * (y[4] ** 2 + y[5] ** 2), x=times)
+            traces.append(y)
+    q1, q2, w1, w2, i1, i2 = np.hstack(traces)
+    assert np.max(np.abs(w2)) > 1.0 and np.max(np.abs(i1)) > 1.0      # a real move
+    stored = total_energy(q1, q2, w1, w2, i1, i2)
+    balance = e_in - losses - (stored[-1] - stored[0])
+    print(f"TwoAxisRobot energy: in {e_in:.6g} J, R losses {losses:.6g} J, stored "
+          f"{stored[-1] - stored[0]:.6g} J, residual {balance:.3g} J")
+    assert abs(balance) <= 1e-6 * e_in
+
+
+def test_joint1_with_joint2_locked_matches_voltage_drive(fmu, tube):
+    """g = 0, joint 2 locked by a very stiff damper: joint 1 is a geared motor driving the
+    arm's inertia about the shoulder (links, drive 2's housing at l1, rotor 2 turning with
+    link 1), the single-joint VoltageDrive with that load inertia and no bearing damping."""
+    q2 = 0.7
+    H11 = arm_model.inertia_matrix(arm_model.ArmParameters(**{k: P[k] for k in P}), [0.0, q2])[0, 0]
+    inertia = H11 + M_D2 * P["l1"] ** 2 + I_D2 + DRIVE["Im"]
+    times = np.arange(0, 501) * 1e-3
+    names = ["q1", "w1", "i1"]
+    with Plant.open(fmu(ROBOT), {"g": 0.0, "q2_0": q2, "b2": 1e5, "u1": 12.0},
+                    tolerance=1e-8) as robot:
+        locked = np.vstack([robot.get(names), robot.sample(times[1:], names)])
+        assert abs(robot.get(["q2"])[0] - q2) < 1e-5     # locked: moved by < 1e-5 rad
+    with Plant.open(fmu("ServoLab.Plants.VoltageDrive"), {"Il": inertia, "b": 0.0, "u": 12.0},
+                    tolerance=1e-8) as drive:
+        single = np.vstack([drive.get(["phi_l", "w_l", "i"]),
+                            drive.sample(times[1:], ["phi_l", "w_l", "i"])])
+    for k, name in enumerate(names):
+        tube("TwoAxisRobot", f"joint 2 locked: {name}", times, single[:, k], times, locked[:, k],
+             kind="locked/VoltageDrive")
+
+
+def test_encoders_on_the_motor_shafts_count_their_joint(fmu):
+    """phi_m = r*q of each joint (relative to its housing; drive 2's housing turns with link 1)
+    and the quadrature counts are floor(phi_m*4*cpr/2pi)."""
+    cpr = 500
+
+    class Voltages:
+        sample_period = 1e-3
+
+        def __call__(self, t, y):
+            return {"u1": 8.0 * math.sin(20 * t), "u2": -6.0 * math.cos(15 * t)}
+
+    res = servolab.cosimulate(fmu(ROBOT), Voltages(), stop_time=0.3,
+                              start_values={"q1_0": -0.5, "q2_0": 1.0},
+                              sensors=[QuadratureEncoder("phi_m1", cpr, "enc1"),
+                                       QuadratureEncoder("phi_m2", cpr, "enc2")])
+    s = res.samples
+    np.testing.assert_allclose(s["phi_m1"], DRIVE["r"] * s["q1"], rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(s["phi_m2"], DRIVE["r"] * s["q2"], rtol=1e-12, atol=1e-12)
+    for k in ("1", "2"):
+        expected = np.floor(s[f"phi_m{k}"] * 4 * cpr / (2 * math.pi))
+        np.testing.assert_array_equal(s[f"enc{k}.count"], expected)
+    assert np.ptp(s["enc2.count"]) > 100
+
+
+def test_computed_torque_with_the_exact_model_tracks_a_quintic_move(fmu):
+    model = arm_model.ArmParameters(**P)
+    move = PointToPoint([0.0, 0.3], [1.2, -0.6], duration=0.8, profile="quintic")
+    ctrl = ComputedTorque(kp=900.0, kd=60.0, sample_period=1e-3, reference=move, model=model)
+    res = servolab.cosimulate(fmu(ARM), ctrl, stop_time=1.0, start_values={"q2_0": 0.3})
+    s = res.samples
+    ref = move(s["time"]).position
+    error = max(np.max(np.abs(s["q1"] - ref[0])), np.max(np.abs(s["q2"] - ref[1])))
+    print(f"computed torque, exact model, 1 kHz: max tracking error {error:.3g} rad")
+    assert error < 1e-3
+
+
+def test_predicted_joint_loop_matches_cosimulated_small_step(fmu):
+    """Joint 1 under a PD at 1 kHz with a half-period delay, link 2 hanging (a stable
+    pendulum, lightly damped) and the gravity torques held: the linearized, sampled, delayed
+    loop predicts the co-simulated 0.01 rad step to 1 % of the step."""
+    q0 = [-1.2, -math.pi / 2 + 1.2]          # link 2 hangs straight down
+    holding = arm_model.holding_torque(arm_model.ArmParameters(**P), q0)
+    start = {"q1_0": q0[0], "q2_0": q0[1], "b2": 0.05, "tau1": holding[0], "tau2": holding[1]}
+    plant = analysis.linearize(fmu(ARM), ["tau1"], ["q1"], start_values=start)
+    Ts, delay, step = 1e-3, 0.5e-3, 0.01
+
+    class HeldGravity:
+        """PD on joint 1 around the holding torques; joint 2 keeps its holding torque."""
+        sample_period = Ts
+
+        def __init__(self):
+            self.pd = PD(12.0, 0.5, Ts, setpoint=q0[0] + step, measurement="q1", command="tau1",
+                         derivative_filter=2e-3)
+
+        def reset(self):
+            self.pd.reset()
+
+        def __call__(self, t, y):
+            return {"tau1": holding[0] + self.pd(t, y)["tau1"], "tau2": holding[1]}
+
+    controller = HeldGravity()
+    prediction = analysis.predict_loop(plant, controller.pd, Ts, delay=delay)
+    assert prediction.stable
+    n = 400
+    t, y, _ = analysis.predict_step(prediction, n, step, initial=q0[0])
+    res = servolab.cosimulate(fmu(ARM), controller, stop_time=(n - 1) * Ts, start_values=start,
+                              delay=delay)
+    worst = np.max(np.abs(res.samples["q1"] - y)) / step
+    print(f"arm joint-1 loop: predicted vs co-simulated, worst {worst * 100:.3g} % of the step")
+    assert worst < 0.01
+
+
+@pytest.mark.parametrize("plant", ["ServoLab.Plants.TwoAxisRobotAveraged", "ServoLab.Plants.TwoAxisRobotPWM"])
+def test_bridge_robots_start_anywhere_and_follow_their_duties(fmu, plant):
+    """Both bridge variants start at the pose q*_0 and turn each joint the way its duty
+    drives it (the switched one against the averaged one: sweeps and experiments)."""
+    with Plant.open(fmu(plant), {"q1_0": 0.4, "q2_0": -0.3, "duty1": 0.5, "duty2": -0.4}) as robot:
+        assert robot.get(["q1", "q2"]).tolist() == [0.4, -0.3]
+        robot.step_to(0.02)
+        state = robot.get(["q1", "q2", "w1", "w2"])
+    assert state[2] > 0 and state[3] < 0
