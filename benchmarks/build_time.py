@@ -11,9 +11,9 @@ import time
 from pathlib import Path
 
 from servolab.compiler.codegen import generate_model_c
-from servolab.compiler.pipeline import compile_flat_model
-from servolab.compiler.packaging import build_fmu
 from servolab.compiler.frontend import load_flat_model
+from servolab.compiler.packaging import build_fmu
+from servolab.compiler.pipeline import compile_flat_model
 
 LIBRARY = Path(__file__).resolve().parents[1] / "modelica" / "ServoLab"
 MODEL = "ServoLab.Plants.VoltageDrive"

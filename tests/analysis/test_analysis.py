@@ -261,7 +261,7 @@ def _simulate_pd_loop(Ts, frac, n):
     d_prev, y_prev = 0.0, None
     ys, us = [], []
     shift = int(round(2 * frac))                # apply after `shift` half periods
-    for k in range(n):
+    for _ in range(n):
         y = float((C @ x)[0])
         y_prev = y if y_prev is None else y_prev
         d = a * d_prev - bd * (y - y_prev)

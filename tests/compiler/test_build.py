@@ -113,8 +113,8 @@ EXAMPLES = (LIBRARY / "Examples" / "package.order").read_text().split()
 @pytest.mark.parametrize("example", EXAMPLES)
 def test_library_examples_build_and_run(tmp_path, example):
     """Every example of the library compiles, validates and runs its experiment annotation."""
-    from fmpy import simulate_fmu
     import numpy as np
+    from fmpy import simulate_fmu
 
     fmu = servolab.build_fmu(LIBRARY, f"ServoLab.Examples.{example}", tmp_path)
     assert validate_fmu(str(fmu)) == []

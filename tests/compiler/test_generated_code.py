@@ -321,8 +321,14 @@ def test_solver_ids_and_log_categories_come_from_python(built):
 
 
 def test_runtime_accepts_exactly_the_declared_log_categories(built):
-    from fmpy.fmi2 import (calloc, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
-                           fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, free)
+    from fmpy.fmi2 import (
+        calloc,
+        fmi2CallbackAllocateMemoryTYPE,
+        fmi2CallbackFreeMemoryTYPE,
+        fmi2CallbackFunctions,
+        fmi2CallbackLoggerTYPE,
+        free,
+    )
 
     fmu, files = built("PWMDrive")
     md = fmpy.read_model_description(str(fmu))

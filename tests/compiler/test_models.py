@@ -12,9 +12,9 @@ rumoca's independent simulator.
 
 import math
 
+import fmpy
 import numpy as np
 import pytest
-import fmpy
 from fmpy.validation import validate_fmu
 from scipy.linalg import expm
 from scipy.special import lambertw

@@ -53,7 +53,7 @@ def test_cosimulation_with_large_steps(sampler):
         rows.append((t, x_held, k, x, t_half))
     fmu.terminate()
     fmu.freeInstance()
-    for t, x_held, k, x, t_half in rows:
+    for t, x_held, k, x, _t_half in rows:
         held, count = expected(t)
         assert k == count, (t, k)
         assert x_held == pytest.approx(held, rel=1e-8), t

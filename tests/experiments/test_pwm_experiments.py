@@ -36,7 +36,7 @@ def test_freewheeling_quick(fmu, tmp_path, experiment):
     _check_outputs(tmp_path, "freewheeling", ["freewheeling_peaks.csv"])
     assert res["clamp_error"] < 0.02            # Ron·i of the conducting diode
     assert abs(res["i_end"]) < 1e-9
-    for fw, Goff, i0, peak, expected, rel, t_zero in res["peaks"]:
+    for fw, Goff, _i0, peak, expected, rel, _t_zero in res["peaks"]:
         assert abs(rel) < 1e-3, (fw, Goff, peak, expected)
 
 

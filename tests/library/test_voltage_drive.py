@@ -228,8 +228,8 @@ def test_inputs_set_before_initialization_hold(fmu, plant, tube):
                                 output_interval=1e-3, relative_tolerance=1e-8,
                                 start_values={"u": 12.0, "tau_ext": -0.05}, output=OUTPUTS)
         t = res["time"]
-        check(tube, f"{fmi_type} inputs as start values", ("ME" if fmi_type == "ModelExchange" else "CS") + "/closed form",
-              t, res, closed_form(t, **cf_args))
+        kind = ("ME" if fmi_type == "ModelExchange" else "CS") + "/closed form"
+        check(tube, f"{fmi_type} inputs as start values", kind, t, res, closed_form(t, **cf_args))
 
 
 def test_inputs_hold_until_changed(plant, tube):

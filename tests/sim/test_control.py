@@ -127,7 +127,7 @@ def first_order_loop(pid, n=3000, setpoint=1.0, gain=1.0, tau=0.05, disturbance=
     a = math.exp(-T / tau)
     pid.reset()
     y, ys, us = 0.0, [], []
-    for k in range(n):
+    for _ in range(n):
         u = pid.update(setpoint, y)
         ys.append(y)
         us.append(u)

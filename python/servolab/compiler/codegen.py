@@ -13,8 +13,8 @@ from sympy.core.sorting import default_sort_key
 from sympy.printing.c import C99CodePrinter
 from sympy.printing.precedence import precedence
 
-from .causalize import Assignment, LinearSystem, NonlinearSystem
 from ..errors import UnsupportedError
+from .causalize import Assignment, LinearSystem, NonlinearSystem
 from .flatmodel import TIME
 from .model_description import log_categories_c
 

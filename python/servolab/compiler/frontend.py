@@ -14,8 +14,16 @@ import numpy as np
 import sympy
 
 from ..errors import ModelError, UnsupportedError
-from .flatmodel import (TIME, Assertion, Equation, FlatModel, Relation, SourceLocation, Variable,
-                        WhenAssignment)
+from .flatmodel import (
+    TIME,
+    Assertion,
+    Equation,
+    FlatModel,
+    Relation,
+    SourceLocation,
+    Variable,
+    WhenAssignment,
+)
 
 __all__ = ["load_flat_model", "library_path", "RUMOCA_VERSION"]
 

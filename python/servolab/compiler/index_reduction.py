@@ -257,7 +257,7 @@ def _regular_columns(rows, order, point, rng):
     values = np.array([[float(e.xreplace({s: point[s] for s in e.free_symbols})) if e.free_symbols
                         else float(e) for e in row] for row in jac]) if order else np.zeros((m, 0))
     chosen = []
-    for j, s in enumerate(order):
+    for j in range(len(order)):
         trial = chosen + [j]
         if np.linalg.matrix_rank(values[:, trial]) == len(trial):
             chosen = trial

@@ -19,11 +19,11 @@ import zipfile
 from pathlib import Path
 
 from .. import __version__
-from .codegen import generate_config_h, generate_model_c
-from .pipeline import compile_flat_model
 from ..errors import ModelError, ToolchainError
+from .codegen import generate_config_h, generate_model_c
 from .frontend import RUMOCA_VERSION, load_flat_model
 from .model_description import model_description_xml
+from .pipeline import compile_flat_model
 
 __all__ = ["build_fmu", "inputs_digest", "generate_sources", "RUNTIME_DIR", "model_identifier",
            "platform_folder"]

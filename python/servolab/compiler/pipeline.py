@@ -10,9 +10,9 @@ from dataclasses import dataclass, field
 
 import sympy
 
+from ..errors import ModelError
 from .alias import eliminate_aliases
 from .causalize import Assignment, LinearSystem, NonlinearSystem, causalize
-from ..errors import ModelError
 from .flatmodel import TIME, Assertion, Relation, SourceLocation, WhenAssignment
 from .index_reduction import reduce_index
 
@@ -404,8 +404,9 @@ def _dependencies(model):
     base = dict(initial_base)
     base.update(param_deps)
     ideps = propagate(base)
+    state_symbols = {s.symbol for s in model.states}
     for v in model.variables:
-        if v.causality == "calculatedParameter" or (v.initial == "calculated" and v.symbol in {s.symbol for s in model.states}):
+        if v.causality == "calculatedParameter" or (v.initial == "calculated" and v.symbol in state_symbols):
             model.initial_dependencies[v.vr] = sorted(param_deps.get(v.symbol, set()))
         elif (v.causality == "output" and v.initial != "exact") or v.derivative_of is not None:
             model.initial_dependencies[v.vr] = sorted(ideps.get(v.symbol, set()))
