@@ -1,7 +1,7 @@
 """Scaling of the sweep engine (targets: >= 1.8x on 2 cores with processes, >= 1.6x on a Dask
 LocalCluster, engine overhead <= 10 % of a bare co-simulation per point).
 
-Run: OPENBLAS_NUM_THREADS=1 python benchmarks/sweep_scaling.py [points] [stop_time]
+Run: OPENBLAS_NUM_THREADS=1 python benchmarks/sweep_scaling.py [points] [stop_time] [repeats]
 
 The sweep: `points` (default 200) co-simulations of fmus/AveragedDrive.fmu (built with
 `servolab build` if missing or stale) under a 1 kHz PI speed loop, `stop_time` (0.5 s) each,
@@ -11,10 +11,12 @@ over a kp x ki grid; metrics RMS error, final speed, current ripple.  Timed, sid
 * serial:     servolab.sweep(executor="serial") -- one reused instance;
 * processes:  servolab.sweep(executor="processes", workers=2), worker start-up included;
 * dask:       servolab.sweep(executor=Client(LocalCluster(2 workers x 1 thread))), the
-              cluster's start-up excluded (printed apart), first (cold) and second run.
+              cluster's start-up excluded (printed apart), first (cold workers) and best run.
 
-Prints wall times, points per second, the speed-ups over serial and the engine's overhead
-per point: serial sweep vs bare, and vs a bare loop that also reuses one instance.
+Every configuration runs `repeats` times (default 3), interleaved, and the best wall time
+counts (the machine is shared; the best run is the least disturbed).  Prints wall times,
+points per second, the speed-ups over serial and the engine's overhead per point: serial
+sweep vs bare, and vs a bare loop that also reuses one instance.
 """
 
 import os
@@ -61,7 +63,7 @@ def timed(case, g, **kw):
     return time.perf_counter() - start, table
 
 
-def main(n=200, stop_time=0.5):
+def main(n=200, stop_time=0.5, repeats=3):
     from distributed import Client, LocalCluster
 
     fmu = next(p for p in build_all(ROOT / "fmus" / "manifest.toml", log=lambda line: None)
@@ -71,28 +73,39 @@ def main(n=200, stop_time=0.5):
                      metrics=[RMSError("w_l", 10.0, after=0.25), Final("w_l"), Ripple("i")])
     pts = sweep_points(g)
     n_bare = min(len(pts), 40)
-    t_bare = bare(fmu, pts[:n_bare], stop_time, reuse=False) / n_bare
-    t_reuse = bare(fmu, pts[:n_bare], stop_time, reuse=True) / n_bare
-    t_serial, serial = timed(case, g, executor="serial")
-    t_proc, procs = timed(case, g, executor="processes", workers=2)
+    best = {}
+
+    def keep(name, wall):
+        best[name] = min(best.get(name, float("inf")), wall)
+
     t0 = time.perf_counter()
     with LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
                       dashboard_address=None) as cluster, Client(cluster) as client:
         t_cluster = time.perf_counter() - t0
-        t_dask, dask = timed(case, g, executor=client)
-        t_dask2, _ = timed(case, g, executor=client)
+        t_dask_cold, dask = timed(case, g, executor=client)
+        for _ in range(repeats):
+            keep("bare", bare(fmu, pts[:n_bare], stop_time, reuse=False) / n_bare)
+            keep("reuse", bare(fmu, pts[:n_bare], stop_time, reuse=True) / n_bare)
+            wall, serial = timed(case, g, executor="serial")
+            keep("serial", wall)
+            wall, procs = timed(case, g, executor="processes", workers=2)
+            keep("processes", wall)
+            keep("dask", timed(case, g, executor=client)[0])
+    t_bare, t_reuse, t_serial = best["bare"], best["reuse"], best["serial"]
+    t_proc, t_dask2, t_dask = best["processes"], best["dask"], t_dask_cold
     cols = [c for c in serial.columns if c != "seconds"]
     identical = serial[cols].equals(procs[cols]) and serial[cols].equals(dask[cols])
     n = len(pts)
     per_point = t_serial / n
-    print(f"{n} points of AveragedDrive + PI (1 kHz), {stop_time:g} s each, 2 cores "
-          f"(OPENBLAS_NUM_THREADS={os.environ.get('OPENBLAS_NUM_THREADS')})")
+    print(f"{n} points of AveragedDrive + PI (1 kHz), {stop_time:g} s each, {os.cpu_count()} "
+          f"cores (OPENBLAS_NUM_THREADS={os.environ.get('OPENBLAS_NUM_THREADS')}), best of "
+          f"{repeats}; load average at the end {os.getloadavg()[0]:.2f}")
     print(f"  bare cosimulate (new instance):  {t_bare * 1e3:7.2f} ms/point")
     print(f"  bare cosimulate (reused plant):  {t_reuse * 1e3:7.2f} ms/point")
     rows = [("serial", t_serial, 1.0, None), ("processes (2)", t_proc, t_serial / t_proc,
                                               PROCESS_TARGET),
-            ("dask LocalCluster (2), cold", t_dask, t_serial / t_dask, DASK_TARGET),
-            ("dask LocalCluster (2), warm", t_dask2, t_serial / t_dask2, DASK_TARGET)]
+            ("dask LocalCluster (2), first", t_dask, t_serial / t_dask, DASK_TARGET),
+            ("dask LocalCluster (2), best", t_dask2, t_serial / t_dask2, DASK_TARGET)]
     print(f"  {'executor':30s} {'wall [s]':>9s} {'points/s':>9s} {'speed-up':>9s}  target")
     for name, wall, speedup, target in rows:
         verdict = "" if target is None else (f">= {target:g}x " +
@@ -112,4 +125,5 @@ def main(n=200, stop_time=0.5):
 
 if __name__ == "__main__":
     args = sys.argv[1:]
-    main(int(args[0]) if args else 200, float(args[1]) if len(args) > 1 else 0.5)
+    main(int(args[0]) if args else 200, float(args[1]) if len(args) > 1 else 0.5,
+         int(args[2]) if len(args) > 2 else 3)
