@@ -11,6 +11,8 @@ import math
 
 import numpy as np
 import pytest
+from test_arm import P
+from test_arm import energy as arm_energy
 
 import servolab
 from servolab import Plant, analysis
@@ -19,9 +21,6 @@ from servolab.robot import arm as arm_model
 from servolab.robot.control import ComputedTorque
 from servolab.robot.trajectory import PointToPoint
 from servolab.sensors import QuadratureEncoder
-
-from test_arm import P
-from test_arm import energy as arm_energy
 
 ROBOT = "ServoLab.Plants.TwoAxisRobot"
 ARM = "ServoLab.Plants.TwoLinkArm"
