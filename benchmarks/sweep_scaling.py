@@ -7,7 +7,8 @@ The sweep: `points` (default 200) co-simulations of fmus/AveragedDrive.fmu (buil
 `servolab build` if missing or stale) under a 1 kHz PI speed loop, `stop_time` (0.5 s) each,
 over a kp x ki grid; metrics RMS error, final speed, current ripple.  Timed, side by side:
 
-* bare:       servolab.cosimulate on the FMU file, point after point (a new instance each);
+* bare:       servolab.cosimulate on the FMU file, point after point (a new instance each),
+              on every 5th point of the grid (the same mix of gains);
 * serial:     servolab.sweep(executor="serial") -- one reused instance;
 * processes:  servolab.sweep(executor="processes", workers=2), worker start-up included;
 * dask:       servolab.sweep(executor=Client(LocalCluster(2 workers x 1 thread))), the
@@ -72,7 +73,8 @@ def main(n=200, stop_time=0.5, repeats=3):
     case = CosimCase(fmu, PI, BASE, stop_time=stop_time,
                      metrics=[RMSError("w_l", 10.0, after=0.25), Final("w_l"), Ripple("i")])
     pts = sweep_points(g)
-    n_bare = min(len(pts), 40)
+    sub = pts[::max(1, len(pts) // 40)]       # every 5th point: the same mix of gains
+    n_bare = len(sub)
     best = {}
 
     def keep(name, wall):
@@ -84,8 +86,8 @@ def main(n=200, stop_time=0.5, repeats=3):
         t_cluster = time.perf_counter() - t0
         t_dask_cold, dask = timed(case, g, executor=client)
         for _ in range(repeats):
-            keep("bare", bare(fmu, pts[:n_bare], stop_time, reuse=False) / n_bare)
-            keep("reuse", bare(fmu, pts[:n_bare], stop_time, reuse=True) / n_bare)
+            keep("bare", bare(fmu, sub, stop_time, reuse=False) / n_bare)
+            keep("reuse", bare(fmu, sub, stop_time, reuse=True) / n_bare)
             wall, serial = timed(case, g, executor="serial")
             keep("serial", wall)
             wall, procs = timed(case, g, executor="processes", workers=2)
