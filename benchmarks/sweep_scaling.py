@@ -17,7 +17,9 @@ over a kp x ki grid; metrics RMS error, final speed, current ripple.  Timed, sid
 Every configuration runs `repeats` times (default 3), interleaved, and the best wall time
 counts (the machine is shared; the best run is the least disturbed).  Prints wall times,
 points per second, the speed-ups over serial and the engine's overhead per point: serial
-sweep vs bare, and vs a bare loop that also reuses one instance.
+sweep vs bare, and vs a bare loop that also reuses one instance; and, robust to the load,
+the case and a bare reused-plant cosimulate alternating point by point plus the sweep loop's
+own time per point.
 """
 
 import os
@@ -58,6 +60,27 @@ def bare(fmu, points, stop_time, reuse):
     return wall
 
 
+def interleaved_overhead(case, fmu, points, stop_time, repeats):
+    """Median time of the engine's case vs a bare cosimulate on a reused plant, alternating
+    point by point (load changes hit both alike); and the serial sweep's own loop (wall
+    minus the points' `seconds`) per point, pandas already imported."""
+    plant = servolab.Plant(fmu)
+    bare_t, case_t = [], []
+    for _ in range(repeats):
+        for p in points:
+            t = time.perf_counter()
+            servolab.cosimulate(plant, PI(**{**BASE, **p}), stop_time)
+            bare_t.append(time.perf_counter() - t)
+            t = time.perf_counter()
+            case({**p, "seed": 0})
+            case_t.append(time.perf_counter() - t)
+    plant.free()
+    start = time.perf_counter()
+    table = servolab.sweep(case, points=points, executor="serial", progress=False)
+    loop = (time.perf_counter() - start - table["seconds"].sum()) / len(points)
+    return float(np.median(case_t) / np.median(bare_t) - 1), loop, float(np.median(bare_t))
+
+
 def timed(case, g, **kw):
     start = time.perf_counter()
     table = servolab.sweep(case, g, progress=False, **kw)
@@ -93,6 +116,7 @@ def main(n=200, stop_time=0.5, repeats=3):
             wall, procs = timed(case, g, executor="processes", workers=2)
             keep("processes", wall)
             keep("dask", timed(case, g, executor=client)[0])
+    case_over, loop, t_point = interleaved_overhead(case, fmu, sub, stop_time, repeats)
     t_bare, t_reuse, t_serial = best["bare"], best["reuse"], best["serial"]
     t_proc, t_dask2, t_dask = best["processes"], best["dask"], t_dask_cold
     cols = [c for c in serial.columns if c != "seconds"]
@@ -116,10 +140,14 @@ def main(n=200, stop_time=0.5, repeats=3):
     print(f"  (Dask cluster start-up, not included: {t_cluster:.2f} s)")
     over_bare = per_point / t_bare - 1
     over_reuse = per_point / t_reuse - 1
-    print(f"  engine overhead per point (serial sweep {per_point * 1e3:.2f} ms): "
-          f"{over_bare * 100:+.1f} % vs bare cosimulate, {over_reuse * 100:+.1f} % vs a bare "
-          f"loop on a reused plant (target <= {OVERHEAD_TARGET * 100:g} %: "
-          f"{'met' if over_reuse <= OVERHEAD_TARGET else 'MISSED'})")
+    total = case_over + loop / t_point
+    print(f"  serial sweep {per_point * 1e3:.2f} ms/point: {over_bare * 100:+.1f} % vs bare "
+          f"cosimulate, {over_reuse * 100:+.1f} % vs a bare loop on a reused plant (best-of "
+          f"timings, load-sensitive)")
+    print(f"  engine overhead per point, interleaved: case {case_over * 100:+.2f} % + sweep loop "
+          f"{loop * 1e3:.3f} ms ({loop / t_point * 100:.2f} %) = {total * 100:+.2f} % of a bare "
+          f"co-simulation on a reused plant (target <= {OVERHEAD_TARGET * 100:g} %: "
+          f"{'met' if total <= OVERHEAD_TARGET else 'MISSED'})")
     print(f"  tables identical (serial = processes = dask, all columns but seconds): {identical}")
     return {"bare": t_bare, "reuse": t_reuse, "serial": t_serial, "processes": t_proc,
             "dask": t_dask, "dask_warm": t_dask2, "identical": identical}
