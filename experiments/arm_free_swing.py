@@ -25,8 +25,8 @@ from scipy.integrate import solve_ivp
 
 from servolab import Plant, examples
 from servolab.plotting import pyplot, save_figure
+from servolab.regression import tube_check
 from servolab.tables import print_table, write_csv
-from servolab.tube import tube_check
 
 MANIFEST = Path(__file__).resolve().parents[1] / "fmus" / "manifest.toml"
 

@@ -22,7 +22,7 @@ import numpy as np
 import pytest
 
 import servolab
-from servolab.tube import tube_check
+from servolab.regression import tube_check
 
 TESTS_DIR = Path(__file__).resolve().parent
 # the tests (and their subprocesses) must run this checkout's servolab: `pip install -e .`

@@ -162,3 +162,20 @@ def test_one_version():
     assert version("servolab") == servolab.__version__
     changelog = (ROOT / "CHANGELOG.md").read_text()
     assert re.search(rf"^## {re.escape(servolab.__version__)}\b", changelog, re.M)
+
+
+def _layout_section():
+    readme = (ROOT / "README.md").read_text()
+    return readme.split("## Layout\n", 1)[1].split("\n## ", 1)[0]
+
+
+def test_readme_layout_matches_the_tree():
+    """Every module of the package and every benchmark is named in README's Layout section,
+    and every file name the section gives exists."""
+    layout = _layout_section()
+    named = set(re.findall(r"`([\w./]+\.(?:py|toml|md))`", layout))
+    modules = {p.name for p in PACKAGE.rglob("*.py") if p.name not in ("__init__.py", "__main__.py")}
+    benchmarks = {p.name for p in (ROOT / "benchmarks").glob("*.py")}
+    assert sorted((modules | benchmarks) - {Path(n).name for n in named}) == []
+    everything = {p.name for p in ROOT.rglob("*") if ".git" not in p.parts}
+    assert sorted(n for n in named if Path(n).name not in everything) == []

@@ -388,7 +388,21 @@ class IndependentJointPID(JointController):
                          for pid, r, x in zip(self.pids, reference.position, q)])
 
 
-class PDGravity(JointController):
+class _ModelBasedPD(JointController):
+    """Joint PD gains and an arm model: the common part of PD + gravity and computed torque
+    (see those classes for the parameters)."""
+
+    def __init__(self, kp: ArrayLike, kd: ArrayLike, sample_period: float,
+                 reference: Reference | Sequence[float], model: ArmParameters | None = None,
+                 feedback: JointFeedback | None = None,
+                 commands: Sequence[str] = ("tau1", "tau2"),
+                 tau_max: float | Sequence[float] = math.inf) -> None:
+        self.kp, self.kd = _gain_matrix("kp", kp), _gain_matrix("kd", kd)
+        self.model = ArmParameters() if model is None else model
+        super().__init__(sample_period, reference, feedback, commands, tau_max)
+
+
+class PDGravity(_ModelBasedPD):
     """PD control with gravity compensation: ``τ = Kp e + Kd ė + Ĝ(q)``.
 
     With an exact model and a constant reference the arm converges to it
@@ -416,15 +430,6 @@ class PDGravity(JointController):
         Torque limits [N·m].
     """
 
-    def __init__(self, kp: ArrayLike, kd: ArrayLike, sample_period: float,
-                 reference: Reference | Sequence[float], model: ArmParameters | None = None,
-                 feedback: JointFeedback | None = None,
-                 commands: Sequence[str] = ("tau1", "tau2"),
-                 tau_max: float | Sequence[float] = math.inf) -> None:
-        self.kp, self.kd = _gain_matrix("kp", kp), _gain_matrix("kd", kd)
-        self.model = ArmParameters() if model is None else model
-        super().__init__(sample_period, reference, feedback, commands, tau_max)
-
     def torque(self, t: float, q: np.ndarray, qd: np.ndarray,
                reference: TrajectorySample) -> np.ndarray:
         """``Kp e + Kd ė + Ĝ(q)``.
@@ -447,7 +452,7 @@ class PDGravity(JointController):
                 + gravity(self.model, q))
 
 
-class ComputedTorque(JointController):
+class ComputedTorque(_ModelBasedPD):
     """Computed torque: ``τ = Ĥ(q) (q̈_r + Kd ė + Kp e) + Ĉ(q, q̇) q̇ + Ĝ(q)``.
 
     With an exact model (and no tip force) the closed loop is the linear,
@@ -475,15 +480,6 @@ class ComputedTorque(JointController):
     tau_max : float or pair of float
         Torque limits [N·m].
     """
-
-    def __init__(self, kp: ArrayLike, kd: ArrayLike, sample_period: float,
-                 reference: Reference | Sequence[float], model: ArmParameters | None = None,
-                 feedback: JointFeedback | None = None,
-                 commands: Sequence[str] = ("tau1", "tau2"),
-                 tau_max: float | Sequence[float] = math.inf) -> None:
-        self.kp, self.kd = _gain_matrix("kp", kp), _gain_matrix("kd", kd)
-        self.model = ArmParameters() if model is None else model
-        super().__init__(sample_period, reference, feedback, commands, tau_max)
 
     def torque(self, t: float, q: np.ndarray, qd: np.ndarray,
                reference: TrajectorySample) -> np.ndarray:
