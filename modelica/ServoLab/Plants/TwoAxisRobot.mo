@@ -9,7 +9,7 @@ equation
   drive1.u = u1;
   drive2.u = u2;
   annotation (
-    experiment(StartTime=0, StopTime=2, Tolerance=1e-8, Interval=1e-3),
+    experiment(StartTime=0, StopTime=2, Tolerance=1e-6, Interval=1e-3),
     __servolab(solver="rosenbrock"),
     Documentation(info="<html>
 <p>The two-axis robot of <a href=\"modelica://ServoLab.Plants.BaseClasses.PartialTwoAxisRobot\">PartialTwoAxisRobot</a>

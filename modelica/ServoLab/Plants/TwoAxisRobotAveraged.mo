@@ -16,7 +16,7 @@ equation
   drive1.m = duty1;
   drive2.m = duty2;
   annotation (
-    experiment(StartTime=0, StopTime=2, Tolerance=1e-8, Interval=1e-3),
+    experiment(StartTime=0, StopTime=2, Tolerance=1e-6, Interval=1e-3),
     __servolab(solver="rosenbrock"),
     Documentation(info="<html>
 <p>The two-axis robot with each bridge replaced by its PWM-period average
