@@ -128,3 +128,16 @@ def test_cartesian_line_is_straight_and_consistent(start, end, elbow):
 def test_cartesian_line_outside_the_open_workspace_is_rejected(start, end):
     with pytest.raises(ConfigurationError, match="workspace"):
         rb.CartesianLine(ARM, start, end, duration=1.0)
+
+
+@pytest.mark.parametrize("profile", ["cubic", "quintic"])
+def test_one_instant_equals_the_array_evaluation(profile):
+    """The float path a controller takes at each sample gives what the array path gives."""
+    move = rb.PointToPoint([0.1, -0.2], [1.0, 0.7], 0.8, profile=profile, t0=0.1)
+    times = np.linspace(-0.1, 1.2, 1301)
+    together = move(times)
+    for k, t in enumerate(times):
+        one = move(float(t))
+        for a, b in ((together.position, one.position), (together.velocity, one.velocity),
+                     (together.acceleration, one.acceleration)):
+            np.testing.assert_allclose(b, a[:, k], rtol=1e-13, atol=1e-13)

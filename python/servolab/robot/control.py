@@ -298,7 +298,7 @@ class JointController:
         """
         q, qd = self.feedback.read(t, y)
         reference = self.reference(t)
-        tau = np.clip(self.torque(t, q, qd, reference), -self.tau_max, self.tau_max)
+        tau = np.minimum(np.maximum(self.torque(t, q, qd, reference), -self.tau_max), self.tau_max)
         self.last_position, self.last_velocity = q, qd
         self.last_reference, self.last_torque = reference, tau
         return {name: float(value) for name, value in zip(self.commands, tau)}
