@@ -119,7 +119,8 @@ static void vlog_msg(SLInstance *c, fmi2Status status, int cat, const char *fmt,
         if (!c->logging_on || !(c->log_mask & (1u << cat))) return;
     }
     vsnprintf(buf, sizeof buf, fmt, ap);
-    c->logger(c->env, c->name ? c->name : "", status, log_category_names[cat], buf);
+    /* the text goes in as an argument: a "%" in a name, GUID or message is not a format */
+    c->logger(c->env, c->name ? c->name : "", status, log_category_names[cat], "%s", buf);
 }
 
 #if defined(__GNUC__)
