@@ -320,6 +320,9 @@ def test_solver_ids_and_log_categories_come_from_python(built):
     assert not re.search(r"#define SL_METHOD_\w+ \d", runtime)
 
 
+_KEEP_ALIVE = []
+
+
 def test_runtime_accepts_exactly_the_declared_log_categories(built):
     from fmpy.fmi2 import (
         calloc,
@@ -334,14 +337,19 @@ def test_runtime_accepts_exactly_the_declared_log_categories(built):
     md = fmpy.read_model_description(str(fmu))
     messages = []
 
-    def log(env, name, status, category, message):   # the runtime passes formatted messages
+    def log(env, name, status, category, message):   # formatted by fmpy's printf proxy
         messages.append((status, category.decode(), message.decode()))
 
-    # own callbacks (not fmpy's process-wide logger proxy), kept alive for the instance's lifetime
+    # own callbacks through fmpy's process-wide printf proxy (the runtime passes "%s" and the
+    # text); kept alive for the process, since the proxy may still point at them later
     callbacks = fmi2CallbackFunctions()
     callbacks.logger = fmi2CallbackLoggerTYPE(log)
     callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
     callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+    from fmpy.logging import addLoggerProxy
+
+    addLoggerProxy(ctypes.byref(callbacks))
+    _KEEP_ALIVE.append((callbacks, log))
     slave = FMU2Slave(guid=md.guid, unzipDirectory=fmpy.extract(str(fmu)),
                       modelIdentifier=md.coSimulation.modelIdentifier, instanceName="categories")
     slave.instantiate(callbacks=callbacks)
