@@ -46,10 +46,11 @@ _LAZY = {
     "plotting": "servolab.plotting",
     "sweep": "servolab.sim.sweep:sweep",
     "robot": "servolab.robot",
+    "regression": "servolab.regression",
 }
 
 __all__ = ["__version__", "build_fmu", "build_all", "cosimulate", "CosimResult", "Plant", "sweep",
-           "analysis", "compiler", "control", "sensors", "plotting",
+           "analysis", "compiler", "control", "sensors", "plotting", "robot", "regression",
            "ServoLabError", "ModelError", "UnsupportedError", "StructureError", "ToolchainError",
            "ConfigurationError", "CosimulationError", "ControllerError", "FMUError",
            "AnalysisError"]
