@@ -534,6 +534,66 @@ def _candidate_files(path):
     return [Path(path)] + sorted(p for p in folder.rglob("*.mo") if p != Path(path))
 
 
+_CLASS_RE = re.compile(
+    r"^\s*(?:(?:partial|encapsulated|final|replaceable|redeclare|expandable|pure|impure|operator)\s+)*"
+    r"(model|block|class|package|connector|record|function|type)\s+(\w+)\b(\s*=)?")
+_END_RE = re.compile(r"^\s*end\s+(\w+)\s*;")
+
+
+def declared_classes(files):
+    """Qualified name -> kind (``model``, ``package``, ...) of the classes declared in `files`.
+
+    A line-based scan (comments and strings are not parsed), used only to
+    explain why rumoca could not find a model; unreadable files are skipped.
+
+    Parameters
+    ----------
+    files : iterable of pathlib.Path
+        Modelica sources; a ``within`` clause prefixes their classes.
+
+    Returns
+    -------
+    dict
+        E.g. ``{"P": "package", "P.A": "model"}``.
+    """
+    classes = {}
+    for file in files:
+        try:
+            text = Path(file).read_text(errors="replace")
+        except OSError:
+            continue
+        within = re.search(r"^\s*within\s+([\w.]+)\s*;", text, re.M)
+        stack = [within.group(1)] if within else []
+        for line in text.splitlines():
+            m = _CLASS_RE.match(line)
+            if m:
+                classes.setdefault(".".join([*stack, m.group(2)]), m.group(1))
+                if not m.group(3):      # not a short class definition (A = B)
+                    stack.append(m.group(2))
+            elif (end := _END_RE.match(line)) and stack and stack[-1] == end.group(1):
+                stack.pop()
+    return classes
+
+
+def _not_found(path, model, raw):
+    """A ModelError for a `model` that `path` does not declare as a model, else None."""
+    if "resolve/parse failed" not in raw:
+        return None
+    classes = declared_classes(_candidate_files(path))
+    kind = classes.get(model)
+    if kind == "package":
+        return ModelError(f"{model} is a package, not a model", str(path))
+    if kind is None:
+        if path.name != "package.mo":   # a single file: its own models
+            classes = declared_classes([path])
+        models = [n for n, k in classes.items() if k in ("model", "block", "class")]
+        parent = model.rpartition(".")[0]
+        models = [n for n in models if n.startswith(parent + ".")] or models
+        shown = ", ".join(models[:12]) + (", …" if len(models) > 12 else "")
+        return ModelError(f"{model} not found in {path} (models there: {shown or 'none'})")
+    return None
+
+
 def _compile(path, model):
     import rumoca
 
@@ -542,6 +602,8 @@ def _compile(path, model):
         return session.load(str(path), model=model)
     except rumoca.RumocaError as exc:
         raw = str(exc)
+    if (error := _not_found(path, model, raw)) is not None:
+        raise error
     message, location = _parse_rumoca_message(raw)
     if location is None:
         try:
