@@ -7,12 +7,14 @@ subclass (the argument errors are also ``ValueError``\\ s).
 
 import subprocess
 import sys
+import tempfile
+import zipfile
 from pathlib import Path
 
 import pytest
 
 import servolab
-from servolab.errors import ModelError
+from servolab.errors import ConfigurationError, ModelError
 
 MODELS = Path(__file__).resolve().parent / "models"
 
@@ -80,3 +82,57 @@ def test_build_library_model_not_found(tmp_path):
                                      "--out", str(tmp_path)))
     assert "ServoLab.Plants.Nope not found in" in message
     assert "ServoLab.Plants.VoltageDrive" in message       # the models of that package
+
+
+# item 6: --out checked before compiling; concurrent builds
+
+def test_build_out_is_a_file(tmp_path):
+    out = tmp_path / "out.txt"
+    out.write_text("not a directory")
+    message = one_line_error(run_cli("build", str(MODELS / "Aliases.mo"), "--model", "Aliases",
+                                     "--out", str(out)))
+    assert f"{out} is a file, not a directory" in message and "--out" in message
+    with pytest.raises(ConfigurationError, match="is a file"):
+        servolab.build_fmu(MODELS / "Aliases.mo", "Aliases", out / "sub")
+    assert out.read_text() == "not a directory"
+
+
+def _read_only_dir(tmp_path):
+    """A directory this process cannot create files in (root ignores mode bits: /sys)."""
+    candidates = [tmp_path / "ro", Path("/sys")]
+    candidates[0].mkdir()
+    candidates[0].chmod(0o555)
+    for d in candidates:
+        try:
+            tempfile.TemporaryFile(dir=d).close()
+        except OSError:
+            return d
+    pytest.skip("no read-only directory available")
+
+
+def test_build_out_not_writable(tmp_path, monkeypatch):
+    ro = _read_only_dir(tmp_path)
+    message = one_line_error(run_cli("build", str(MODELS / "Aliases.mo"), "--model", "Aliases",
+                                     "--out", str(ro / "fmus")))
+    assert f"cannot write to {ro}" in message and "--out" in message
+
+    def no_compile(*args):          # the check comes before the model is compiled
+        raise AssertionError("compiled although --out is not writable")
+
+    monkeypatch.setattr("servolab.compiler.packaging.load_flat_model", no_compile)
+    with pytest.raises(ConfigurationError, match="cannot write"):
+        servolab.build_fmu(MODELS / "Aliases.mo", "Aliases", ro)
+
+
+def test_concurrent_builds_into_one_directory(tmp_path):
+    out = tmp_path / "out"
+    procs = [subprocess.Popen([sys.executable, "-m", "servolab", "build", str(MODELS / "Aliases.mo"),
+                               "--model", "Aliases", "--out", str(out)],
+                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+             for _ in range(4)]
+    for proc in procs:
+        stdout, stderr = proc.communicate(timeout=300)
+        assert proc.returncode == 0, stdout + stderr
+    assert sorted(p.name for p in out.iterdir()) == ["Aliases.fmu"]     # no .part left
+    with zipfile.ZipFile(out / "Aliases.fmu") as zf:
+        assert zf.testzip() is None and "modelDescription.xml" in zf.namelist()

@@ -52,11 +52,12 @@ class ToolchainError(ServoLabError, RuntimeError):
 
 
 class ConfigurationError(ServoLabError, ValueError):
-    """An argument of a co-simulation is invalid (found before the run starts).
+    """An argument of a co-simulation, a sensor or a build is invalid (found before the run starts).
 
     Examples: a delay outside ``[0, sample_period]``, an unknown start-value
     name, a sensor on a variable the FMU does not have, a non-positive
-    sample period.
+    sample period, a run that would exceed the trace-size limit, an encoder
+    with ``cpr = 0``, a build output directory that is a file.
 
     Parameters
     ----------

@@ -19,14 +19,14 @@ import zipfile
 from pathlib import Path
 
 from .. import __version__
-from ..errors import ModelError, ToolchainError
+from ..errors import ConfigurationError, ModelError, ToolchainError
 from .codegen import generate_config_h, generate_model_c
 from .frontend import RUMOCA_VERSION, load_flat_model
 from .model_description import model_description_xml
 from .pipeline import compile_flat_model
 
-__all__ = ["build_fmu", "inputs_digest", "generate_sources", "RUNTIME_DIR", "model_identifier",
-           "platform_folder"]
+__all__ = ["build_fmu", "check_out_dir", "inputs_digest", "generate_sources", "RUNTIME_DIR",
+           "model_identifier", "platform_folder"]
 
 #: The fixed C runtime shipped inside the servolab package.
 RUNTIME_DIR = Path(__file__).with_name("runtime")
@@ -197,6 +197,55 @@ def _compile(sources_dir, c_files, output):
                                  f"{proc.stderr.strip()[:4000]}")
 
 
+def check_out_dir(out_dir):
+    """Check before compiling that the FMU can be written to `out_dir`.
+
+    The directory, or else its nearest existing parent (where it will be
+    created), must be a directory in which a file can be created.
+
+    Parameters
+    ----------
+    out_dir : str or pathlib.Path
+
+    Returns
+    -------
+    pathlib.Path
+        `out_dir` (not created yet if it did not exist).
+
+    Raises
+    ------
+    ConfigurationError
+        If `out_dir` or a parent is a file, or the directory is not writable.
+    """
+    out_dir = Path(out_dir)
+    existing = next(p for p in (out_dir, *out_dir.absolute().parents) if p.exists())
+    if not existing.is_dir():
+        raise ConfigurationError(f"output directory (--out) {out_dir}: {existing} is a file, "
+                                 f"not a directory", name="out_dir")
+    try:
+        tempfile.TemporaryFile(dir=existing, prefix=".servolab-probe-").close()
+    except OSError as exc:
+        raise ConfigurationError(f"output directory (--out) {out_dir}: cannot write to {existing} "
+                                 f"({exc.strerror or exc})", name="out_dir") from None
+    return out_dir
+
+
+def _write_zip(target, entries):
+    """Write the FMU zip `target` through a temporary name of this build's own, then rename it."""
+    partial = target.with_name(f".{target.name}.{os.getpid()}.{os.urandom(4).hex()}.part")
+    try:
+        with zipfile.ZipFile(partial, "x", zipfile.ZIP_DEFLATED) as zf:
+            for name, data in sorted(entries):
+                info = zipfile.ZipInfo(name, date_time=_ZIP_DATE)
+                info.compress_type = zipfile.ZIP_DEFLATED
+                info.external_attr = 0o644 << 16
+                zf.writestr(info, data)
+        os.replace(partial, target)
+    except BaseException:
+        partial.unlink(missing_ok=True)
+        raise
+
+
 def build_fmu(path, model, out_dir, *, stamp=None):
     """Build the FMU of a Modelica model.
 
@@ -225,8 +274,17 @@ def build_fmu(path, model, out_dir, *, stamp=None):
         For problems in the model, naming the file:line or variables.
     ToolchainError
         If no C compiler is available or it fails.
+    ConfigurationError
+        If `out_dir` is a file or not writable (checked before compiling).
+
+    Notes
+    -----
+    The zip is written under a temporary name of its own in `out_dir`
+    (``.<Name>.fmu.<pid>.<random>.part``) and renamed, so concurrent builds
+    into one directory do not overwrite each other's partial files.
     """
     identifier = model_identifier(model)
+    check_out_dir(out_dir)
     if stamp is None:
         stamp = inputs_digest(path, model)
     flat = load_flat_model(path, model)
@@ -250,12 +308,5 @@ def build_fmu(path, model, out_dir, *, stamp=None):
         entries.append((f"binaries/{folder}/{identifier}{ext}", library.read_bytes()))
         entries.append(("resources/build-inputs.txt", stamp.encode()))
         target = out_dir / f"{identifier}.fmu"
-        partial = target.with_suffix(".fmu.part")
-        with zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as zf:
-            for name, data in sorted(entries):
-                info = zipfile.ZipInfo(name, date_time=_ZIP_DATE)
-                info.compress_type = zipfile.ZIP_DEFLATED
-                info.external_attr = 0o644 << 16
-                zf.writestr(info, data)
-        os.replace(partial, target)
+        _write_zip(target, entries)
     return target
