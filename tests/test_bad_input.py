@@ -14,7 +14,9 @@ from pathlib import Path
 import pytest
 
 import servolab
-from servolab.errors import ConfigurationError, ModelError
+from servolab.errors import ConfigurationError, ControllerError, ModelError
+from servolab.sensors import QuadratureEncoder
+from servolab.sim.cosim import MAX_TRACE_POINTS
 
 MODELS = Path(__file__).resolve().parent / "models"
 
@@ -56,6 +58,16 @@ def package_file(tmp_path):
     src.mkdir()
     (src / "P.mo").write_text(PACKAGE)
     return src / "P.mo"
+
+
+class _Hold:
+    """A controller that commands nothing."""
+
+    def __init__(self, sample_period):
+        self.sample_period = sample_period
+
+    def __call__(self, t, y):
+        return None
 
 
 # item 5: --model not in the file, or a package
@@ -136,3 +148,50 @@ def test_concurrent_builds_into_one_directory(tmp_path):
     assert sorted(p.name for p in out.iterdir()) == ["Aliases.fmu"]     # no .part left
     with zipfile.ZipFile(out / "Aliases.fmu") as zf:
         assert zf.testzip() is None and "modelDescription.xml" in zf.namelist()
+
+
+# item 8: cosimulate arguments, sensors, to_csv
+
+def test_cosimulate_tiny_sample_period(fmu):
+    with pytest.raises(ConfigurationError, match=r"sample_period 1e-300 s .*MAX_TRACE_POINTS") as info:
+        servolab.cosimulate(fmu("ServoLab.Plants.VoltageDrive"), _Hold(1e-300), stop_time=0.5)
+    assert info.value.name == "sample_period"
+
+
+def test_cosimulate_tiny_output_interval(fmu):
+    with pytest.raises(ConfigurationError, match=r"output_interval 1e-12 s gives 5e\+11 trace "
+                                                 rf"points.*{MAX_TRACE_POINTS}") as info:
+        servolab.cosimulate(fmu("ServoLab.Plants.VoltageDrive"), _Hold(1e-3), stop_time=0.5,
+                            output_interval=1e-12)
+    assert info.value.name == "output_interval"
+    assert MAX_TRACE_POINTS == 10_000_000
+
+
+def test_quadrature_encoder_cpr_zero():
+    with pytest.raises(ConfigurationError, match="cpr must be a positive integer, got 0") as info:
+        QuadratureEncoder("phi_m", cpr=0, name="enc")
+    assert isinstance(info.value, ValueError) and info.value.name == "cpr"
+
+
+def test_to_csv_onto_a_file(fmu, tmp_path):
+    result = servolab.cosimulate(fmu("ServoLab.Plants.VoltageDrive"), _Hold(1e-3), stop_time=2e-3)
+    target = tmp_path / "results"
+    target.write_text("keep")
+    with pytest.raises(ConfigurationError, match=f"to_csv: {target} is a file") as info:
+        result.to_csv(target)
+    assert info.value.name == "directory" and target.read_text() == "keep"
+
+
+# item 7: an Integer command beyond 32 bits
+
+def test_integer_command_beyond_32_bits(fmu):
+    class Huge:
+        sample_period = 1e-3
+
+        def __call__(self, t, y):
+            return {"gates": 2**32 + 1}
+
+    with pytest.raises(ControllerError, match="'gates'") as info:
+        servolab.cosimulate(fmu("ServoLab.Plants.GateDrive"), Huge(), stop_time=2e-3)
+    assert info.value.name == "gates" and "4294967297" in str(info.value)
+    assert "32-bit" in str(info.value)

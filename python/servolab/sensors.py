@@ -42,6 +42,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from .errors import ConfigurationError
+
 if TYPE_CHECKING:
     from numpy.typing import ArrayLike
 
@@ -64,15 +66,17 @@ class Sensor:
 
     Raises
     ------
-    ValueError
-        `signal` or `name` is not a non-empty string.
+    ConfigurationError
+        (a ``ValueError``) `signal` or `name` is not a non-empty string.
     """
 
     def __init__(self, signal: str, name: str, quantities: Sequence[str]) -> None:
         if not isinstance(signal, str) or not signal:
-            raise ValueError(f"sensor signal must be a variable name, got {signal!r}")
+            raise ConfigurationError(f"sensor signal must be a variable name, got {signal!r}",
+                                     name="signal")
         if not isinstance(name, str) or not name:
-            raise ValueError(f"sensor name must be a non-empty string, got {name!r}")
+            raise ConfigurationError(f"sensor name must be a non-empty string, got {name!r}",
+                                     name="name")
         self.signal = signal
         self.name = name
         self.outputs = tuple(f"{name}.{q}" for q in quantities)
@@ -120,10 +124,26 @@ class Sensor:
 
 
 def _check_noise(noise):
-    noise = float(noise)
+    try:
+        noise = float(noise)
+    except (TypeError, ValueError):
+        noise = math.nan
     if not (noise >= 0.0 and math.isfinite(noise)):
-        raise ValueError(f"noise must be a finite standard deviation >= 0, got {noise!r}")
+        raise ConfigurationError(f"noise must be a finite standard deviation >= 0, got {noise!r}",
+                                 name="noise")
     return noise
+
+
+def _whole(name, value, lo, hi=None):
+    """`value` as an int in [lo, hi], else a ConfigurationError naming `name`."""
+    try:
+        ok = not isinstance(value, bool) and int(value) == value
+    except (TypeError, ValueError, OverflowError):
+        ok = False
+    if not ok or value < lo or (hi is not None and value > hi):
+        what = "a positive integer" if hi is None else f"an integer in [{lo}, {hi}]"
+        raise ConfigurationError(f"{name} must be {what}, got {value!r}", name=name)
+    return int(value)
 
 
 class QuadratureEncoder(Sensor):
@@ -209,8 +229,8 @@ class QuadratureEncoder(Sensor):
 
     Raises
     ------
-    ValueError
-        `cpr` is not a positive integer, unknown `method`, a non-positive or
+    ConfigurationError
+        (a ``ValueError``) `cpr` is not a positive integer, unknown `method`, a non-positive or
         infinite `clock`, a negative `switch_speed`, a negative or non-finite
         `noise`, or a bad `signal` or `name`.
 
@@ -227,15 +247,16 @@ class QuadratureEncoder(Sensor):
                  seed: int | np.random.SeedSequence | None = None, clock: float | None = None,
                  switch_speed: float | None = None) -> None:
         super().__init__(signal, name, ("count", "angle", "velocity"))
-        if isinstance(cpr, bool) or int(cpr) != cpr or cpr < 1:
-            raise ValueError(f"cpr must be a positive integer, got {cpr!r}")
+        self.cpr = _whole("cpr", cpr, 1)
         if method not in self.METHODS:
-            raise ValueError(f"method must be one of {self.METHODS}, got {method!r}")
+            raise ConfigurationError(f"method must be one of {self.METHODS}, got {method!r}",
+                                     name="method")
         if clock is not None and not (float(clock) > 0 and math.isfinite(clock)):
-            raise ValueError(f"clock must be a positive frequency, got {clock!r}")
+            raise ConfigurationError(f"clock must be a positive frequency, got {clock!r}",
+                                     name="clock")
         if switch_speed is not None and not float(switch_speed) >= 0:
-            raise ValueError(f"switch_speed must be >= 0, got {switch_speed!r}")
-        self.cpr = int(cpr)
+            raise ConfigurationError(f"switch_speed must be >= 0, got {switch_speed!r}",
+                                     name="switch_speed")
         self.method = method
         self.noise = _check_noise(noise)
         self.seed = seed
@@ -404,17 +425,15 @@ class AbsoluteEncoder(Sensor):
 
     Raises
     ------
-    ValueError
-        `bits` is not an integer in [1, 48], a negative or non-finite
+    ConfigurationError
+        (a ``ValueError``) `bits` is not an integer in [1, 48], a negative or non-finite
         `noise`, or a bad `signal` or `name`.
     """
 
     def __init__(self, signal: str, bits: int, name: str, noise: float = 0.0,
                  seed: int | np.random.SeedSequence | None = None) -> None:
         super().__init__(signal, name, ("count", "angle"))
-        if isinstance(bits, bool) or int(bits) != bits or not 1 <= bits <= 48:
-            raise ValueError(f"bits must be an integer in [1, 48], got {bits!r}")
-        self.bits = int(bits)
+        self.bits = _whole("bits", bits, 1, 48)
         self.noise = _check_noise(noise)
         self.seed = seed
         self.counts_per_rev = 2 ** self.bits

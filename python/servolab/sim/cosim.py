@@ -34,9 +34,13 @@ import numpy as np
 from ..errors import ConfigurationError, ControllerError, CosimulationError
 from .plant import Plant
 
-__all__ = ["cosimulate", "CosimResult"]
+__all__ = ["cosimulate", "CosimResult", "MAX_TRACE_POINTS"]
 
 _MERGE_REL = 1e-9         # grid points closer than this × Ts are merged
+
+#: Most trace points (sampling, apply and output instants) a run may have;
+#: :func:`cosimulate` refuses larger runs before it starts.
+MAX_TRACE_POINTS = 10_000_000
 
 class CosimResult:
     """Result of :func:`cosimulate`.
@@ -104,9 +108,21 @@ class CosimResult:
         -------
         tuple of pathlib.Path
             The samples and trace files.
+
+        Raises
+        ------
+        ConfigurationError
+            If `directory` (or a parent) is a file or cannot be created.
         """
         directory = Path(directory)
-        directory.mkdir(parents=True, exist_ok=True)
+        if directory.exists() and not directory.is_dir():
+            raise ConfigurationError(f"to_csv: {directory} is a file, not a directory",
+                                     name="directory")
+        try:
+            directory.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise ConfigurationError(f"to_csv: cannot create the directory {directory} "
+                                     f"({exc.strerror or exc})", name="directory") from None
         paths = []
         for what, arr in (("samples", self.samples), ("trace", self.trace)):
             path = directory / f"{prefix}{what}.csv"
@@ -212,8 +228,27 @@ class _Settings:
         self.output_interval = (Ts / 10 if output_interval is None
                                 else _positive("output_interval", output_interval))
         self.tolerance = None if tolerance is None else _positive("tolerance", tolerance)
+        self._check_size()
         self.n_samples = int(math.floor(self.stop_time / Ts * (1 + 1e-12) + 1e-9)) + 1
         self.stop_time = max(self.stop_time, (self.n_samples - 1) * Ts)
+
+
+    def _check_size(self):
+        """Refuse runs with more than MAX_TRACE_POINTS trace points (an upper estimate)."""
+        Ts, stop, h = self.sample_period, self.stop_time, self.output_interval
+        per_sample = 2 if 0.0 < self.delay < Ts else 1
+        instants = per_sample * (stop / Ts + 1)
+        if not instants <= MAX_TRACE_POINTS:
+            raise ConfigurationError(
+                f"sample_period {Ts:g} s gives {instants:.3g} sampling and apply instants up to "
+                f"stop_time {stop:g} s; at most MAX_TRACE_POINTS = {MAX_TRACE_POINTS} are allowed",
+                name="sample_period")
+        points = instants + stop / h + 2
+        if not points <= MAX_TRACE_POINTS:
+            raise ConfigurationError(
+                f"output_interval {h:g} s gives {points:.3g} trace points up to stop_time "
+                f"{stop:g} s; at most MAX_TRACE_POINTS = {MAX_TRACE_POINTS} are allowed",
+                name="output_interval")
 
 
 class _Layout:
@@ -301,10 +336,10 @@ class _Commands:
         if self._types[name] != "Real":
             try:
                 self._plant.typed(name, value)
-            except ConfigurationError:
+            except ConfigurationError as exc:
                 raise ControllerError(f"the controller returned {value} for the "
-                                      f"{self._types[name]} input {name!r} at t = {t:.9g} s",
-                                      time=t, name=name) from None
+                                      f"{self._types[name]} input {name!r} at t = {t:.9g} s: "
+                                      f"{exc}", time=t, name=name) from None
         return value
 
     def apply(self):
@@ -424,7 +459,10 @@ def cosimulate(fmu, controller, stop_time=0.5, start_values=None, sensors=(), de
     ------
     ConfigurationError
         Bad argument: sample period, delay outside ``[0, Ts]``, unknown or
-        non-settable start-value name, unknown sensor signal, name clash.
+        non-settable start-value name, unknown sensor signal, name clash; or
+        a run of more than :data:`MAX_TRACE_POINTS` trace points (a sample
+        period or output interval too small for `stop_time`), refused
+        before it starts.
     ControllerError
         The controller raised (chained), or returned an unknown input name
         or a non-finite value; the message names the time and the name.
