@@ -194,3 +194,44 @@ def test_each_instance_gets_its_own_messages_and_freed_plants_leave_no_dangling_
     out = subprocess.run([sys.executable, "-c", ROUTING, str(fmu(VOLTAGE))], capture_output=True,
                          text=True)
     assert out.returncode == 0 and out.stdout.strip() == "routed", (out.returncode, out.stderr[-2000:])
+
+
+SERIALIZED = """
+import sys
+import numpy as np
+from servolab import Plant
+with Plant.open(sys.argv[1], {"m": 0.4}) as other:
+    state = other.deserialize_fmu_state(open(sys.argv[2], "rb").read())
+    other.set_fmu_state(state)
+    other.free_fmu_state(state)
+    np.save(sys.argv[3], other.sample([3e-3, 4e-3], ["i", "w_m"]))
+"""
+
+
+def test_a_serialized_state_continues_in_another_instance_and_process(fmu, tmp_path):
+    """canSerializeFMUstate: the bytes of a PWMDrive state at 2 ms, restored in a fresh instance
+    started with other parameters and in another process, continue exactly like the original."""
+    import subprocess
+    import sys
+
+    path = fmu("ServoLab.Plants.PWMDrive")
+    with Plant.open(path, {"m": 0.6}) as plant:
+        plant.step_to(2e-3)
+        state = plant.get_fmu_state()
+        data = plant.serialize_fmu_state(state)
+        plant.free_fmu_state(state)
+        expected = plant.sample([3e-3, 4e-3], ["i", "w_m"])
+    with Plant.open(path, {"m": -0.2}) as fresh:
+        restored = fresh.deserialize_fmu_state(data)
+        fresh.set_fmu_state(restored)
+        fresh.free_fmu_state(restored)
+        assert fresh.time == 2e-3
+        np.testing.assert_array_equal(fresh.sample([3e-3, 4e-3], ["i", "w_m"]), expected)
+    (tmp_path / "state.bin").write_bytes(data)
+    out = subprocess.run([sys.executable, "-c", SERIALIZED, str(path), str(tmp_path / "state.bin"),
+                          str(tmp_path / "y.npy")], capture_output=True, text=True)
+    assert out.returncode == 0, out.stderr[-2000:]
+    np.testing.assert_array_equal(np.load(tmp_path / "y.npy"), expected)
+    with Plant.open(fmu(VOLTAGE)) as wrong:          # another model's state is refused
+        with pytest.raises(FMUError, match="fmi2DeSerializeFMUstate"):
+            wrong.deserialize_fmu_state(data)

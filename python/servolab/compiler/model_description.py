@@ -85,7 +85,7 @@ def model_description_xml(model, guid, source_files, generation_tool):
             "canBeInstantiatedOnlyOncePerProcess": "false",
             "canNotUseMemoryManagementFunctions": "false",
             "canGetAndSetFMUstate": "true",
-            "canSerializeFMUstate": "false",
+            "canSerializeFMUstate": "true",
             "providesDirectionalDerivative": "false",
             **extra,
         })

@@ -36,6 +36,7 @@ import math
 import multiprocessing.util
 import os
 import shutil
+import struct
 import tempfile
 from collections import deque
 from collections.abc import Iterable, Mapping, Sequence
@@ -726,6 +727,39 @@ class Plant:
             A snapshot from :meth:`get_fmu_state`.
         """
         self._call("fmi2FreeFMUstate", self._fmu.freeFMUstate, state[0])
+
+    def serialize_fmu_state(self, state: Any) -> bytes:
+        """``fmi2SerializeFMUstate``: a snapshot as bytes (with its time), to store or send.
+
+        Parameters
+        ----------
+        state : object
+            A snapshot from :meth:`get_fmu_state`.
+
+        Returns
+        -------
+        bytes
+            The FMU's serialized state, prefixed with the time as 8 bytes.
+        """
+        data = self._call("fmi2SerializeFMUstate", self._fmu.serializeFMUstate, state[0])
+        return struct.pack("<d", state[1]) + data
+
+    def deserialize_fmu_state(self, data: bytes) -> Any:
+        """``fmi2DeSerializeFMUstate``: a snapshot from :meth:`serialize_fmu_state`'s bytes,
+        possibly of another instance or process of the same FMU.
+
+        Parameters
+        ----------
+        data : bytes
+            From :meth:`serialize_fmu_state`.
+
+        Returns
+        -------
+        object
+            A snapshot for :meth:`set_fmu_state` (free it with :meth:`free_fmu_state`).
+        """
+        (time,) = struct.unpack("<d", data[:8])
+        return self._call("fmi2DeSerializeFMUstate", self._fmu.deSerializeFMUstate, data[8:]), time
 
     # ---- Model Exchange --------------------------------------------------------------
 
