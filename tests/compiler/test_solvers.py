@@ -35,9 +35,29 @@ def test_exponential_solver_is_exact_for_affine_models(tmp_path):
                                rtol=1e-9, atol=1e-12)
 
 
-def test_exponential_solver_refuses_nonaffine_models(tmp_path):
-    with pytest.raises(servolab.UnsupportedError, match="affine"):
-        servolab.build_fmu(MODELS / "errors" / "ExponentialNonlinear.mo", "ExponentialNonlinear", tmp_path)
+def exponential_nonlinear(t, k=1e4):
+    """ExponentialNonlinear integrated by scipy (Radau, rtol 1e-12)."""
+    from scipy.integrate import solve_ivp
+    sol = solve_ivp(lambda _, v: [-v[0] ** 2, -k * (v[1] - v[0] ** 2)], (0.0, t[-1]), [1.0, 0.0],
+                    method="Radau", t_eval=t, rtol=1e-12, atol=1e-14)
+    return sol.y
+
+
+def test_exponential_solver_controls_the_error_of_nonlinear_models(tmp_path):
+    """Not affine: exponential Rosenbrock (exprb32), stable on the stiff part, error following the tolerance."""
+    fmu = servolab.build_fmu(MODELS / "ExponentialNonlinear.mo", "ExponentialNonlinear", tmp_path)
+    config = zipfile.ZipFile(fmu).read("sources/config.h").decode()
+    assert "#define SL_SOLVER_METHOD 2" in config and "#define SL_JACOBIAN_CONSTANT 0" in config
+    errors = []
+    for rtol in (1e-5, 1e-8):
+        result = simulate_fmu(str(fmu), fmi_type="CoSimulation", stop_time=1.0, output_interval=0.1,
+                              relative_tolerance=rtol, output=["x", "y"])
+        t = result["time"]
+        np.testing.assert_allclose(result["x"], 1.0 / (1.0 + t), rtol=10 * rtol)
+        ref = exponential_nonlinear(t)
+        np.testing.assert_allclose(result["y"][1:], ref[1][1:], rtol=10 * rtol)
+        errors.append(np.max(np.abs(result["x"] - 1.0 / (1.0 + t))))
+    assert errors[1] < 1e-2 * errors[0]
 
 
 @pytest.mark.parametrize("solver,method", [("dopri5", 0), ("rosenbrock", 1)])

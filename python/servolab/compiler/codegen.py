@@ -6,6 +6,7 @@ string literals; symbols are printed as ``V(<value reference>)``.
 """
 
 import math
+from dataclasses import dataclass
 from pathlib import Path
 
 import sympy
@@ -19,7 +20,7 @@ from .flatmodel import TIME
 from .model_description import log_categories_c
 
 __all__ = ["generate_config_h", "generate_model_c", "split_evaluation", "c_string", "c_comment",
-           "when_triggers", "affine_between_events", "SOLVER_METHODS"]
+           "when_triggers", "affine_between_events", "time_relations", "TimeInstant", "SOLVER_METHODS"]
 
 #: The solvers of the runtime's co-simulation, defined here only: annotation
 #: name (``__servolab(solver="rosenbrock")``) and the C macro of its id, which
@@ -174,8 +175,7 @@ def generate_config_h(model, guid):
     Raises
     ------
     UnsupportedError
-        For an unknown solver, or ``"exponential"`` for a model that is not
-        affine in its states between events.
+        For an unknown solver.
     """
     tol = model.experiment.get("Tolerance")
     lines = [
@@ -199,14 +199,12 @@ def generate_config_h(model, guid):
         raise UnsupportedError(f"unknown solver '{model.experiment['solver']}' in the __servolab annotation; "
                                f"choose one of {', '.join(SOLVER_METHODS)}")
     affine = affine_between_events(model)
-    if method == SOLVER_METHODS["exponential"] and not affine:
-        raise UnsupportedError(f"solver 'exponential' needs a model affine in its states between events; "
-                               f"{model.name} is not (use 'rosenbrock')")
     lines.append("/* solver methods (servolab.compiler.codegen.SOLVER_METHODS) */")
     lines += [f"#define {macro} {k}" for k, (_, macro) in enumerate(_SOLVER_TABLE)]
     lines.append(f"#define SL_NUM_METHODS {len(_SOLVER_TABLE)}")
     lines.append(f"#define SL_SOLVER_METHOD {method}  /* {_SOLVER_TABLE[method][1]} */")
     lines.append(f"#define SL_JACOBIAN_CONSTANT {int(affine)}")
+    lines.append(f"#define NKEY {len(mode_symbols(model)) if affine else 0}  /* model_mode_key */")
     lines += log_categories_c()
     lines += ["#endif", ""]
     return "\n".join(lines)
@@ -222,7 +220,8 @@ def _array(ctype, name, values, per_line=8):
 def split_evaluation(model):
     """Split the evaluation steps into those the solver needs and those only read at communication points.
 
-    A step is *eager* if the derivatives, the event indicators or the
+    A step is *eager* if the derivatives, the event indicators, the
+    relations, ``pre()`` and when-clauses of the event iteration or the
     assertions checked during integration depend on it (transitively), or if
     it is a nonlinear system (Newton starts from the previous solution, so it
     keeps running at every evaluation).  Every other step -- outputs and
@@ -242,9 +241,12 @@ def split_evaluation(model):
         reads eager steps or earlier deferred ones.
     """
     steps = list(model.steps) + list(model.alias_steps)
-    needed = {d.symbol for d in model.derivatives}
+    needed = {d.symbol for d in model.derivatives} | set(model.pre_of.values())
     for rel in model.relations:
         needed |= sympy.sympify(rel.indicator).free_symbols
+    for w in model.when_assignments:
+        needed |= sympy.sympify(w.expr).free_symbols
+        needed.update(*(sympy.sympify(t).free_symbols for t in w.triggers if t != "initial"))
     for k in _integration_assertions(model):
         needed |= model.assertions[k].condition.free_symbols
     eager = [isinstance(step, NonlinearSystem) for step in steps]
@@ -385,24 +387,24 @@ def generate_model_c(model):
     body.append("    return 0;")
     out.append("int model_check_initial_values(SLModel *m)\n{\n" + "\n".join(body) + "\n}\n")
 
-    # events
-    body = [f"    z[{k}] = {c(rel.indicator)};" for k, rel in enumerate(model.relations)]
+    # events: a relation on time alone (a PWM edge) is a time event, its indicator a constant sign
+    instants = time_relations(model)
+    body = [f"    z[{k}] = m->rel[{k}] ? 1.0 : -1.0;" if instants[k] else f"    z[{k}] = {c(rel.indicator)};"
+            for k, rel in enumerate(model.relations)]
     if not body:
         body = ["    (void)m;", "    (void)z;"]
     out.append("void model_event_indicators(const SLModel *m, double *z)\n{\n" + "\n".join(body) + "\n}\n")
-    out.append(_update_relations(model, c, vr))
+    out.append(_update_relations(model, c, vr, instants))
 
     body = ["    double next = 1e300, t;"]
-    held = {v.symbol for v in model.variables if v.variability in ("fixed", "discrete")}
-    for rel in model.relations:
-        instant = _time_instant(rel, held)
-        if instant is not None:
-            body.append(f"    t = {c(instant)};")
-            body.append("    if (t > m->time && t < next) next = t;")
+    for instant in filter(None, instants):
+        body.append(f"    t = {c(instant.time)};")
+        body.append("    if (t > m->time && t < next) next = t;")
     body.append("    (void)t;")
     body.append("    (void)m;")
     body.append("    return next;")
     out.append("double model_next_time_event(const SLModel *m)\n{\n" + "\n".join(body) + "\n}\n")
+    out.append(_mode_key(model, c, affine_between_events(model)))
     return "\n".join(out)
 
 
@@ -532,13 +534,57 @@ def affine_between_events(model):
     return True
 
 
+def mode_symbols(model):
+    """The symbols that select the mode of a model affine between events.
+
+    Parameters
+    ----------
+    model : CompiledModel
+
+    Returns
+    -------
+    list of sympy.Symbol
+        The discrete variables and relations (not the parameters, fixed after
+        initialization) in the coefficients of the states, time and inputs in
+        every evaluation step and event indicator: the key of the runtime's
+        cache of Jacobians per mode (``model_mode_key``).  Values that enter
+        only the constant terms (a PWM period's edges) are not in it.
+    """
+    held = _held_symbols(model)
+    candidates = held - {v.symbol for v in model.variables if v.variability == "fixed"}
+    found = set()
+
+    def coefficients(expr):
+        expr = sympy.sympify(expr)
+        for v in expr.free_symbols - held:
+            found.update(sympy.diff(expr, v).free_symbols & candidates)
+
+    for step in list(model.steps) + list(model.alias_steps):
+        if isinstance(step, Assignment):
+            coefficients(step.expr)
+        elif isinstance(step, LinearSystem):
+            found.update(*(e.free_symbols & candidates for row in step.matrix for e in row))
+            for e in step.rhs:
+                coefficients(e)
+    for rel in model.relations:
+        coefficients(rel.indicator)
+    return sorted(found, key=default_sort_key)
+
+
+def _mode_key(model, c, affine):
+    """model_mode_key: the values of :func:`mode_symbols` (see model.h)."""
+    body = [f"    key[{j}] = {c(sym)};" for j, sym in enumerate(mode_symbols(model) if affine else [])]
+    body += ["    (void)m;", "    (void)key;"]
+    return "void model_mode_key(const SLModel *m, double *key)\n{\n" + "\n".join(body) + "\n}\n"
+
+
 def _cache_defines(model):
     held = _held_symbols(model)
     cache = _LUCache()
     for step in model.steps:
         if isinstance(step, LinearSystem) and all(e.free_symbols <= held for row in step.matrix for e in row):
-            cache.allocate(len(step.unknowns))
-    return [f"#define NLS {cache.systems}", f"#define NLU {cache.doubles}", f"#define NLP {cache.pivots}"]
+            cache.allocate(len(step.unknowns), len(_varying_entries(step)))
+    return [f"#define NLS {cache.slots}", f"#define NLU {cache.doubles}", f"#define NLP {cache.pivots}"]
 
 
 def _held_symbols(model):
@@ -547,20 +593,36 @@ def _held_symbols(model):
     return held | {rel.symbol for rel in model.relations}
 
 
+def _varying_entries(step):
+    """(index, expr) of the matrix entries that are not numbers."""
+    return [(i * len(step.unknowns) + j, e) for i, row in enumerate(step.matrix) for j, e in enumerate(row)
+            if not e.is_number]
+
+
 class _LUCache:
-    """Offsets of the cached matrices and factors in SLModel.lu / lu_piv / lu_valid."""
+    """Offsets of the cached factors in SLModel.lu / lu_piv / lu_stamp.
+
+    A system whose matrix changes only at events keeps the factors of the
+    last few matrices it had (switch modes alternate): per slot its varying
+    entries and LU factors (``nv + n*n`` doubles), ``n`` pivots and a stamp.
+    """
+
+    #: slots per system, fewer for large ones (at most ~0.5 MB each)
+    MAX_SLOTS = 8
+    SLOT_BUDGET = 65536
 
     def __init__(self):
-        self.systems = 0
+        self.slots = 0
         self.doubles = 0
         self.pivots = 0
 
-    def allocate(self, n):
-        slot = (self.systems, self.doubles, self.doubles + n * n, self.pivots)
-        self.systems += 1
-        self.doubles += 2 * n * n
-        self.pivots += n
-        return slot
+    def allocate(self, n, nv):
+        slots = 1 if nv == 0 else max(1, min(self.MAX_SLOTS, self.SLOT_BUDGET // (n * n + nv)))
+        where = (self.slots, slots, self.doubles, self.pivots)
+        self.slots += slots
+        self.doubles += slots * (nv + n * n)
+        self.pivots += slots * n
+        return where
 
 
 def _singular(step, indent):
@@ -586,23 +648,27 @@ def _linear_system(step, c, assign):
 
 
 def _cached_linear_system(step, c, assign, cache):
-    """A x = b whose matrix only changes at events: refactor only when an entry changed."""
+    """A x = b whose matrix only changes at events: factors of its last matrices kept (sl_lu_cache)."""
     n = len(step.unknowns)
-    k, a_off, lu_off, piv_off = cache.allocate(n)
-    entries = [(i * n + j, e) for i, row in enumerate(step.matrix) for j, e in enumerate(row)]
-    varying = [(idx, e) for idx, e in entries if not e.is_number]
+    varying = _varying_entries(step)
+    nv = len(varying)
+    stamp, slots, off, piv_off = cache.allocate(n, nv)
     lines = [f"    {{ /* linear system for {_comment(step.unknowns)}; matrix constant between events */",
-             f"        double *A = m->lu + {a_off}, *LU = m->lu + {lu_off}, b[{n}];",
-             f"        int *piv = m->lu_piv + {piv_off}, fresh = !m->lu_valid[{k}];"]
-    for idx, e in varying:
-        lines.append(f"        {{ double a = {c(e)}; if (a != A[{idx}]) {{ A[{idx}] = a; fresh = 1; }} }}")
+             f"        double v[{max(nv, 1)}], b[{n}], *LU;",
+             "        int *piv, fresh, slot;"]
+    lines += [f"        v[{j}] = {c(e)};" for j, (_, e) in enumerate(varying)]
+    lines.append(f"        slot = sl_lu_cache(m, {stamp}, {slots}, m->lu + {off}, {nv}, {n}, v, &fresh);")
+    lines.append(f"        LU = m->lu + {off} + slot * {nv + n * n} + {nv};")
+    lines.append(f"        piv = m->lu_piv + {piv_off} + slot * {n};")
     lines.append("        if (fresh) {")
-    lines += [f"            A[{idx}] = {c(e)};" for idx, e in entries if e.is_number]
-    lines.append(f"            for (int q = 0; q < {n * n}; ++q) LU[q] = A[q];")
-    lines.append(f"            m->lu_valid[{k}] = 0;")
+    entries = {idx: f"v[{j}]" for j, (idx, _) in enumerate(varying)}
+    for i, row in enumerate(step.matrix):
+        for j, e in enumerate(row):
+            idx = i * n + j
+            lines.append(f"            LU[{idx}] = {entries.get(idx) or c(e)};")
     lines.append(f"            if (sl_lu_factor({n}, LU, piv)) {{")
+    lines.append(f"                m->lu_stamp[{stamp} + slot] = 0;")
     lines += _singular(step, "                ") + ["            }"]
-    lines.append(f"            m->lu_valid[{k}] = 1;")
     lines.append("        }")
     lines += [f"        b[{i}] = {c(e)};" for i, e in enumerate(step.rhs)]
     lines.append(f"        sl_lu_solve({n}, LU, piv, b);")
@@ -632,13 +698,18 @@ def when_triggers(model):
     return triggers
 
 
-def _update_relations(model, c, vr):
+def _update_relations(model, c, vr, instants):
     """model_update_relations: one event iteration step (see model.h)."""
     body = ["    int changed = 0, value;"]
     body += [f"    V({vr[pre]}) = V({vr[x]});  /* pre({c_comment(x.name)}) */"
              for pre, x in model.pre_of.items()]
     for k, rel in enumerate(model.relations):
-        body.append(f"    value = ({c(rel.lhs)}) {rel.op} ({c(rel.rhs)});")
+        if instants[k]:
+            # the same instant expression as model_next_time_event: the relation switches exactly there
+            op = ">=" if instants[k].rising else "<"
+            body.append(f"    value = (m->time) {op} ({c(instants[k].time)});")
+        else:
+            body.append(f"    value = ({c(rel.lhs)}) {rel.op} ({c(rel.rhs)});")
         body.append(f"    if (value != m->rel[{k}]) {{ m->rel[{k}] = value; changed++; }}")
     triggers = when_triggers(model)
     if triggers:
@@ -678,7 +749,7 @@ def _update_relations(model, c, vr):
                  "            assigned = apply_when_clauses(m, fire);",
                  "            if (assigned == 0) break;",
                  "            changed += assigned;",
-                 "            if (model_evaluate(m)) return changed;",
+                 "            if (model_evaluate_derivatives(m)) return changed;",
                  "        }",
                  f"        if (round == {_MAX_WHEN_ROUNDS})",
                  "            sl_log_error(m, \"when-clauses at t = %.17g do not reach consistent values\", "
@@ -693,15 +764,59 @@ def _update_relations(model, c, vr):
     return helper + "int model_update_relations(SLModel *m)\n{\n" + "\n".join(body) + "\n}\n"
 
 
-def _time_instant(rel, constant_symbols):
-    """The instant c of a relation ``time op c`` (c constant), else None."""
-    z = sympy.expand(rel.lhs - rel.rhs)
+@dataclass(frozen=True)
+class TimeInstant:
+    """The instant at which a relation on time alone switches.
+
+    Attributes
+    ----------
+    time : sympy.Expr
+        The instant, from parameters and discrete variables (constant between events).
+    rising : bool
+        True if the relation is true from that instant on (``time >= c``),
+        False if it is true before it (``time < c``).
+    """
+
+    time: sympy.Expr
+    rising: bool
+
+
+def time_relations(model):
+    """Which relations depend on time alone, and when they switch.
+
+    A relation whose sides, after substituting the variables computed from
+    time, parameters and discrete variables only (``tau = time - t0`` of a PWM
+    period), is ``a*time + b op 0`` with a constant ``a`` switches at the
+    instant ``-b/a``: a time event, stepped to exactly, not a state event.
+
+    Parameters
+    ----------
+    model : CompiledModel
+
+    Returns
+    -------
+    list of TimeInstant or None
+        Per relation, in order.
+    """
+    held = {v.symbol for v in model.variables if v.variability in ("fixed", "discrete")}
+    known = held | {TIME}
+    of_time = {}
+    for step in list(model.steps) + list(model.alias_steps):
+        if isinstance(step, Assignment):
+            expr = step.expr.xreplace(of_time)
+            if expr.free_symbols <= known and not expr.atoms(sympy.Piecewise):
+                of_time[step.target] = expr
+    return [_time_instant(rel, of_time, held) for rel in model.relations]
+
+
+def _time_instant(rel, of_time, held):
+    z = sympy.expand((rel.lhs - rel.rhs).xreplace(of_time))
     if not z.has(TIME):
         return None
     a = sympy.diff(z, TIME)
     if a.free_symbols or a == 0:
         return None
     c = sympy.expand(-(z - a * TIME) / a)
-    if c.has(TIME) or not c.free_symbols <= constant_symbols:
+    if c.has(TIME) or not c.free_symbols <= held:
         return None
-    return c
+    return TimeInstant(c, (a > 0) == (rel.op in (">", ">=")))

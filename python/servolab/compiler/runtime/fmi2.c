@@ -179,6 +179,20 @@ static const char *var_name(unsigned vr)
 static int check_finite(SLModel *m, int all)
 {
     int i;
+    /* v - v is 0 for a finite v and NaN otherwise: a cheap pass (four independent sums the
+     * compiler can vectorize) first, the search for the culprit only if it fails */
+    double probe[4] = {0.0, 0.0, 0.0, 0.0};
+    for (i = 0; i < NX; i++) probe[0] += m->r[sl_derivative_vr[i]] - m->r[sl_derivative_vr[i]];
+    if (all) {
+        for (i = 0; i + 4 <= NR; i += 4) {
+            probe[0] += m->r[i] - m->r[i];
+            probe[1] += m->r[i + 1] - m->r[i + 1];
+            probe[2] += m->r[i + 2] - m->r[i + 2];
+            probe[3] += m->r[i + 3] - m->r[i + 3];
+        }
+        for (; i < NR; i++) probe[0] += m->r[i] - m->r[i];
+    }
+    if (probe[0] + probe[1] + probe[2] + probe[3] == 0.0) return 0;
     for (i = 0; i < NX; i++) {
         double v = m->r[sl_derivative_vr[i]];
         if (!(fabs(v) <= DBL_MAX)) {
@@ -235,16 +249,19 @@ int sl_rt_evaluate_outputs(SLModel *m)
     return 0;
 }
 
-/* Expects r evaluated.  Returns the number of relation-update rounds that
- * changed something (0: relations were already consistent), -1 on error. */
-int sl_rt_event_iteration(SLModel *m)
+/* Expects r evaluated (at least its derivative part).  The relations and
+ * when-clauses read only that part, so the rounds re-evaluate only it; with
+ * `outputs` everything is evaluated (and checked) at the end.  Returns the
+ * number of relation-update rounds that changed something (0: relations were
+ * already consistent), -1 on error. */
+int sl_rt_event_iteration(SLModel *m, int outputs)
 {
     int iter;
     for (iter = 0; iter <= SL_MAX_EVENT_ITER; iter++) {
         int changed = model_update_relations(m);
         if (m->failed) return -1;
-        if (changed == 0) return iter;
-        if (sl_rt_evaluate(m)) return -1;
+        if (changed == 0) return (outputs && iter > 0 && sl_rt_evaluate(m)) ? -1 : iter;
+        if (sl_rt_evaluate_derivatives(m)) return -1;
     }
     sl_log_error(m, "event chattering at t=%.17g: relations still changing after %d "
                  "event iterations", m->time, SL_MAX_EVENT_ITER);
@@ -282,12 +299,12 @@ static int ensure_evaluated(SLInstance *c, int all)
     if (c->d.state == ST_INIT) {
         if (c->d.params_dirty && compute_parameters(c)) return -1;
         if (sl_rt_evaluate(m)) return -1;
-        if (sl_rt_event_iteration(m) < 0) return -1;
+        if (sl_rt_event_iteration(m, 1) < 0) return -1;
     } else if (c->type == fmi2CoSimulation) {
         /* inputs set between steps: outputs consistent with them, relations
          * (diode states, ...) included, as the next doStep would start */
         if (sl_rt_evaluate(m)) return -1;
-        if (sl_rt_event_iteration(m) < 0) return -1;
+        if (sl_rt_event_iteration(m, 1) < 0) return -1;
     } else if (!all) {
         if (sl_rt_evaluate_derivatives(m)) return -1;
         c->d.dirty = 0;
@@ -526,7 +543,7 @@ fmi2Status fmi2ExitInitializationMode(fmi2Component comp)
     m = &c->d.m;
     if (compute_parameters(c)) return fail(c);
     if (sl_rt_evaluate(m)) return fail(c);
-    if (sl_rt_event_iteration(m) < 0) return fail(c);
+    if (sl_rt_event_iteration(m, 1) < 0) return fail(c);
     if (model_check_initial_values(m)) return fail(c);
     m->initial = 0;
     c->d.dirty = 0;

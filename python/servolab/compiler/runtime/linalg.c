@@ -3,6 +3,7 @@
 #include <math.h>
 #include <float.h>
 #include <stdlib.h>
+#include <string.h>
 #include "model.h"
 #include "solver.h"
 
@@ -113,4 +114,24 @@ int sl_solve_linear(int n, double *A, double *b)
     if (status == 0) sl_lu_solve(n, A, piv, b);
     if (piv != piv_stack) free(piv);
     return status;
+}
+
+int sl_lu_cache(SLModel *m, int stamp, int slots, double *base, int nv, int n, const double *v,
+                int *fresh)
+{
+    size_t stride = (size_t)nv + (size_t)n * (size_t)n, bytes = sizeof(double) * (size_t)nv;
+    unsigned long *st = m->lu_stamp + stamp;
+    int k, oldest = 0;
+    for (k = 0; k < slots; k++) {
+        if (st[k] && (nv == 0 || memcmp(base + (size_t)k * stride, v, bytes) == 0)) {
+            st[k] = ++m->lu_clock;
+            *fresh = 0;
+            return k;
+        }
+        if (st[k] < st[oldest]) oldest = k;
+    }
+    if (nv > 0) memcpy(base + (size_t)oldest * stride, v, bytes);
+    st[oldest] = ++m->lu_clock;
+    *fresh = 1;
+    return oldest;
 }

@@ -27,13 +27,13 @@
 #define NA 0 /* assertions */
 #endif
 #ifndef NLS
-#define NLS 0 /* linear systems whose matrix is constant between events */
+#define NLS 0 /* cache slots of the linear systems whose matrix is constant between events */
 #endif
 #ifndef NLU
-#define NLU 0 /* doubles to cache their matrices and LU factors (2*n*n each) */
+#define NLU 0 /* doubles of those slots (varying matrix entries and LU factors) */
 #endif
 #ifndef NLP
-#define NLP 0 /* pivot indices of their LU factors (n each) */
+#define NLP 0 /* pivot indices of their LU factors (n per slot) */
 #endif
 
 /* Symbols shared between the runtime's and the generated C files but not
@@ -73,11 +73,12 @@ typedef struct SLModel {
     /* warning-level assertions currently failing (logged once per failure) */
     int warned[SL_DIM(NA)];
     /* Linear systems whose matrix only changes at events (switch modes,
-     * parameters) keep their matrix and LU factors here and refactor only
-     * when an entry changed. */
+     * parameters) keep the LU factors of their last few matrices here
+     * (sl_lu_cache): a mode seen before is not factored again. */
     double lu[SL_DIM(NLU)];
     int lu_piv[SL_DIM(NLP)];
-    int lu_valid[SL_DIM(NLS)];
+    unsigned long lu_stamp[SL_DIM(NLS)];   /* 0: empty slot, else lu_clock at its last use */
+    unsigned long lu_clock;
     /* Set by the generated code (through sl_log_error) when an evaluation
      * fails; the runtime then returns fmi2Error. */
     int failed;
@@ -129,10 +130,12 @@ SL_INTERNAL int model_evaluate(SLModel *m);
 SL_INTERNAL void model_event_indicators(const SLModel *m, double *z);
 
 /* One event iteration step: set pre(x) = x for the discrete variables,
- * evaluate every relation from the current variables (every variable must be
- * evaluated first: model_evaluate) into rel[], then run the when-clauses whose trigger rose.  Returns
+ * evaluate every relation from the current variables (what they and the
+ * when-clauses read is in the derivative part: model_evaluate_derivatives
+ * first) into rel[], then run the when-clauses whose trigger rose.  Returns
  * the number of relations and discrete variables that changed; the runtime
- * repeats model_evaluate + model_update_relations until it returns 0. */
+ * repeats model_evaluate_derivatives + model_update_relations until it
+ * returns 0. */
 SL_INTERNAL int model_update_relations(SLModel *m);
 
 /* After initialization: check that every variable with a fixed start value
@@ -144,6 +147,11 @@ SL_INTERNAL int model_check_initial_values(SLModel *m);
 /* Earliest time event strictly after m->time, or a value >= 1e300 if none. */
 SL_INTERNAL double model_next_time_event(const SLModel *m);
 
+/* For a model affine between events: the NKEY values (discrete variables, relations) that
+ * select its matrices df/dx, df/dt and those of the event indicators, from the last
+ * evaluation.  Two evaluations with equal keys have equal matrices. */
+SL_INTERNAL void model_mode_key(const SLModel *m, double *key);
+
 /* Provided by the runtime for the generated code. */
 SL_INTERNAL void sl_log_error(SLModel *m, const char *fmt, ...);
 SL_INTERNAL void sl_log_warning(SLModel *m, const char *fmt, ...);
@@ -154,6 +162,12 @@ SL_INTERNAL int sl_solve_linear(int n, double *A, double *b);
  * place) and the solution with its factors; see linalg.c. */
 SL_INTERNAL int sl_lu_factor(int n, double *A, int *piv);
 SL_INTERNAL void sl_lu_solve(int n, const double *LU, const int *piv, double *b);
+/* The cache slot, of `slots` slots from stamp index `stamp` at base (each: the nv varying
+ * matrix entries, then n*n LU factors), for the matrix with varying entries v: the slot with
+ * the same entries (*fresh = 0), or the least recently used one with v stored in it
+ * (*fresh = 1: fill and factor its LU part). */
+SL_INTERNAL int sl_lu_cache(SLModel *m, int stamp, int slots, double *base, int nv, int n,
+                            const double *v, int *fresh);
 /* Solve the nonlinear system 0 = f(x) for the variables r[vrs[0..n-1]] by
  * damped Newton iteration from their current values; residual(m, f) and
  * jacobian(m, J) (n*n row-major) evaluate at the values in r.  Returns 0, or

@@ -125,7 +125,7 @@ static int eval_at(SLSolver *s, SLModel *m, double t, const double *x, double *f
     return 0;
 }
 
-static void dopri_dense(const SLSolver *s, double theta, double *x)
+static void dopri_dense(SLSolver *s, double theta, double *x)
 {
     int i;
     double th1 = 1.0 - theta;
@@ -235,7 +235,7 @@ static double error_norm(const SLSolver *s, const double *e)
 typedef struct {
     int (*step)(SLSolver *s, SLModel *m, double t, double h, double t1, double *err);
     void (*prepare_dense)(SLSolver *s, double h);
-    void (*dense)(const SLSolver *s, double theta, double *x);
+    void (*dense)(SLSolver *s, double theta, double *x);
     double err_exp, fac_max;
 } SLMethod;
 
@@ -292,17 +292,18 @@ static void dopri_prepare_dense(SLSolver *s, double h)
 
 /* ---- Rosenbrock RODAS4 ---------------------------------------------------- */
 
-/* Jacobian J = df/dx (jac, row-major: jac[i*NX + j] = df_i/dx_j) and ft = df/dt
- * at (t, x0) by forward differences from f0 = k[0].  Uses xt and f1 as
- * scratch. */
-static int rodas_jacobian(SLSolver *s, SLModel *m, double t, double sq)
+/* Jacobian J = df/dx (jac, row-major: jac[i*NX + j] = df_i/dx_j) and ft = df/dt, with the
+ * indicators' dz/dx, dz/dt, at (t, x0) by forward differences from f0 = k[0], z0: state
+ * perturbations rel_dx * max(|x_j|, 1), time perturbation dt (0: sqrt(eps * max(1e-5, |t|)),
+ * as the RODAS code).  Uses xt and f1 as scratch. */
+static int fd_jacobian(SLSolver *s, SLModel *m, double t, double rel_dx, double dt)
 {
     int i, j;
-    double dt, tt;
+    double tt;
     for (j = 0; j < NX; j++) {
         double del;
         copy_x(s->xt, s->x0);
-        del = sq * fmax(fabs(s->x0[j]), 1.0);
+        del = rel_dx * fmax(fabs(s->x0[j]), 1.0);
         s->xt[j] = s->x0[j] + del;
         del = s->xt[j] - s->x0[j];       /* exactly representable increment */
         if (eval_at(s, m, t, s->xt, s->f1)) return -1;
@@ -310,8 +311,7 @@ static int rodas_jacobian(SLSolver *s, SLModel *m, double t, double sq)
         model_event_indicators(m, s->zt);
         for (i = 0; i < NZ; i++) s->zjac[i * NX + j] = (s->zt[i] - s->z0[i]) / del;
     }
-    /* df/dt: same increment rule as the RODAS code, sqrt(eps * max(1e-5, |t|)) */
-    dt = sqrt(DBL_EPSILON * fmax(1e-5, fabs(t)));
+    if (!(dt > 0.0)) dt = sqrt(DBL_EPSILON * fmax(1e-5, fabs(t)));
     tt = t + dt;
     dt = tt - t;
     if (eval_at(s, m, tt, s->x0, s->f1)) return -1;
@@ -330,7 +330,7 @@ static int rodas_step(SLSolver *s, SLModel *m, double t, double h, double t1, do
     double *x0 = s->x0, *xt = s->xt, *fs = s->f1;
     double fac = 1.0 / (h * RO_GAMMA);
 
-    if (!s->jac_valid && rodas_jacobian(s, m, t, sqrt(DBL_EPSILON))) return -1;
+    if (!s->jac_valid && fd_jacobian(s, m, t, sqrt(DBL_EPSILON), 0.0)) return -1;
     /* W = I/(h gamma) - J */
     for (i = 0; i < NX * NX; i++) s->lu[i] = -s->jac[i];
     for (i = 0; i < NX; i++) s->lu[i * NX + i] += fac;
@@ -381,7 +381,7 @@ static void rodas_prepare_dense(SLSolver *s, double h)
     (void)h; (void)u;
 }
 
-static void rodas_dense(const SLSolver *s, double theta, double *x)
+static void rodas_dense(SLSolver *s, double theta, double *x)
 {
     int i;
     double th1 = 1.0 - theta;
@@ -391,25 +391,41 @@ static void rodas_dense(const SLSolver *s, double theta, double *x)
     (void)x; (void)th1;
 }
 
-/* ---- exact exponential integration of affine segments ----------------------
+/* ---- exponential integration ----------------------------------------------
  *
- * For a model affine in its states and time between events (SL_JACOBIAN_CONSTANT),
- * f(t0 + tau, x0 + y) = f0 + J y + ft tau exactly, so with z = (y, 1, tau)
- *   z' = A z,  A = [J f0 ft; 0 0 0; 0 1 0],  z(0) = (0, 1, 0)
- * and y(h) is column NX of expm(A h).  J and ft are finite differences, exact
- * for an affine f up to rounding (large perturbations keep cancellation small).
- * No truncation error: every step is accepted; dense output is exact too. */
-#define SL_NA (SL_DIM(NX) + 2)
+ * Between events f(t0 + tau, x0 + y) = f0 + J y + ft tau + g(tau, y) with J = df/dx and
+ * ft = df/dt at the step start and g the nonlinear remainder, zero for a model affine between
+ * events (SL_JACOBIAN_CONSTANT).  A step solves
+ *   y' = J y + f0 + ft tau + u3 tau^2,   y(0) = 0
+ * exactly.  Affine model: u3 = 0, the exact solution (no truncation error, every step
+ * accepted, exact dense output).  Otherwise u3 = D / h^2 with D = g(h, U - x0) at the
+ * exponential Rosenbrock-Euler solution U (the solution for u3 = 0): the method exprb32 of
+ * Hochbruck, Ostermann & Schweitzer (SIAM J. Numer. Anal. 47, 2009), order 3 and exact for the
+ * affine part, with U as the embedded order-2 solution (error 2 h phi_3(hJ) D) and the same
+ * formula at tau < h as its continuous extension.
+ *
+ * The solution is the power series y(tau) = sum_k c_k tau^k, k c_k = J c_(k-1) + (f0, ft, u3)
+ * for k = 1, 2, 3, summed until its terms fall below double precision (|J h| <=
+ * SL_TAYLOR_NORM): dense output and event location are then polynomial evaluations.
+ * Longer (stiff) steps use the matrix exponential of the augmented system z = (y, 1, tau,
+ * tau^2), Pade (6,6) with scaling and squaring.
+ *
+ * J, ft and the indicators' dz/dx, dz/dt are finite differences, exact for an affine model up
+ * to rounding (perturbations of a percent of the states keep it small).  For an affine model
+ * they depend only on the mode (switch and diode states, model_mode_key): a cache of
+ * SL_MODE_SLOTS modes serves a mode seen before without evaluating the model. */
+#define SL_NA SL_EXP_N
 
-/* E = expm(M) (n*n row-major) by scaling and squaring with the (6,6) Pade
- * approximant.  Returns nonzero if the Pade denominator is singular. */
-static int expm(int n, const double *M, double *E)
+/* E = expm(M) (n*n row-major, n <= SL_NA) by scaling and squaring with the (6,6) Pade
+ * approximant, in the solver's work arrays.  Returns nonzero if the Pade denominator is
+ * singular. */
+static int expm(SLSolver *s, int n, const double *M, double *E)
 {
     static const double c[7] = {1.0, 0.5, 5.0 / 44.0, 1.0 / 66.0, 1.0 / 792.0, 1.0 / 15840.0,
                                 1.0 / 665280.0};
-    double X[SL_NA * SL_NA], P[SL_NA * SL_NA], T[SL_NA * SL_NA], N[SL_NA * SL_NA],
-        D[SL_NA * SL_NA], col[SL_NA];
-    int piv[SL_NA], i, j, k, q, squarings = 0;
+    double *X = s->ework[2], *P = s->ework[3], *T = s->ework[4], *N = s->ework[5],
+        *D = s->ework[6], *col = s->ecol;
+    int *piv = s->epiv, i, j, k, q, squarings = 0;
     double norm = 0.0, scale = 1.0;
     for (i = 0; i < n; i++) {
         double row = 0.0;
@@ -456,81 +472,291 @@ static int expm(int n, const double *M, double *E)
     return 0;
 }
 
-/* x = x0 + y(tau) along the affine segment that starts at x0 (k[0] = f0). */
-static int affine_solution(const SLSolver *s, double tau, double *x)
+static int nonzero(const double *v)
 {
-    double A[SL_NA * SL_NA], E[SL_NA * SL_NA];
-    int i, j, n, autonomous = 1;
+    int i;
     for (i = 0; i < NX; i++)
-        if (s->ft[i] != 0.0) autonomous = 0;
-    n = autonomous ? NX + 1 : NX + 2;   /* no tau row when f does not depend on t */
+        if (v[i] != 0.0) return 1;
+    (void)v;
+    return 0;
+}
+
+/* x = x0 + y(tau) from the matrix exponential of the augmented system
+ *   z = (y, 1, tau, tau^2),  z' = [J f0 ft u3; 0 0 0 0; 0 1 0 0; 0 0 2 0] z,
+ * with the columns of ft and u3 only where they are nonzero. */
+static int exp_matrix_solution(SLSolver *s, double tau, double *x)
+{
+    double *A = s->ework[0], *E = s->ework[1];
+    int i, j, p = nonzero(s->u3) ? 3 : nonzero(s->ft) ? 2 : 1, n = NX + p;
+    if (n > SL_NA) return 1;   /* not compiled for the exponential method */
     for (i = 0; i < n * n; i++) A[i] = 0.0;
     for (i = 0; i < NX; i++) {
         for (j = 0; j < NX; j++) A[i * n + j] = s->jac[i * NX + j] * tau;
         A[i * n + NX] = s->k[0][i] * tau;
-        if (!autonomous) A[i * n + NX + 1] = s->ft[i] * tau;
+        if (p > 1) A[i * n + NX + 1] = s->ft[i] * tau;
+        if (p > 2) A[i * n + NX + 2] = s->u3[i] * tau;
     }
-    if (!autonomous) A[(NX + 1) * n + NX] = tau;
-    {
-        /* small ||A||: the Taylor series of expm(A) e_NX, by matrix-vector products
-         * only (most switching intervals are shorter than the circuit's time constants) */
-        double norm = fabs(tau);   /* convergence is set by J*tau, not by the forcing column */
-        for (i = 0; i < NX; i++) {
-            double row = 0.0;
-            for (j = 0; j < NX; j++) row += fabs(A[i * n + j]);
-            if (row > norm) norm = row;
-        }
-        if (norm <= 1.0) {
-            double term[SL_NA], next[SL_NA], sum[SL_NA];
-            int k, q;
-            for (i = 0; i < n; i++) { term[i] = (i == NX); sum[i] = 0.0; }
-            for (k = 1; k <= 30; k++) {
-                double size = 0.0, total = 0.0;
-                for (i = 0; i < n; i++) {
-                    double acc = 0.0;
-                    for (q = 0; q < n; q++) acc += A[i * n + q] * term[q];
-                    next[i] = acc / k;
-                }
-                for (i = 0; i < n; i++) {
-                    double a, b;
-                    term[i] = next[i];
-                    sum[i] += term[i];
-                    a = fabs(term[i]);
-                    b = fabs(sum[i]);
-                    if (a > size) size = a;
-                    if (b > total) total = b;
-                }
-                if (size <= 1e-17 * total) break;
-            }
-            for (i = 0; i < NX; i++) x[i] = s->x0[i] + sum[i];
-            return 0;
-        }
-    }
-    if (expm(n, A, E)) return 1;
+    if (p > 1) A[(NX + 1) * n + NX] = tau;
+    if (p > 2) A[(NX + 2) * n + NX + 1] = 2.0 * tau;
+    if (expm(s, n, A, E)) return 1;
     for (i = 0; i < NX; i++) x[i] = s->x0[i] + E[i * n + NX];
     return 0;
 }
 
+/* The coefficients c_1..c_K of y(tau) on [0, h] into poly[0..K-1]; s->npoly = K, or 0 if
+ * the terms do not fall below double precision within SL_TAYLOR_TERMS. */
+static void exp_series(SLSolver *s, double h)
+{
+    int i, j, k, small = 0;
+    double (*c)[SL_DIM(NX)] = s->poly, hk = h;
+    double *scale = s->xt;   /* |x0| + sum of |terms| so far, per state */
+    s->npoly = 0;
+    for (i = 0; i < NX; i++) {
+        c[0][i] = s->k[0][i];
+        scale[i] = fabs(s->x0[i]) + fabs(c[0][i]) * h;
+    }
+    for (k = 2; k <= SL_TAYLOR_TERMS; k++) {
+        const double *prev = c[k - 2];
+        double *cur = c[k - 1], inv = 1.0 / k;
+        int converged = 1;
+        hk *= h;
+        for (i = 0; i < NX; i++) {
+            double v = (k == 2) ? s->ft[i] : (k == 3) ? s->u3[i] : 0.0;
+            for (j = 0; j < NX; j++) v += s->jac[i * NX + j] * prev[j];
+            cur[i] = v * inv;
+        }
+        for (i = 0; i < NX; i++) {
+            double term = fabs(cur[i]) * hk;
+            scale[i] += term;
+            if (term > 0x1p-54 * scale[i]) converged = 0;
+        }
+        /* two negligible terms in a row past the forcing terms: the rest is below rounding */
+        small = converged ? small + 1 : 0;
+        if (k >= 4 && small >= 2) { s->npoly = k; return; }
+    }
+    (void)j; (void)scale;
+}
+
+static void exp_poly_eval(const SLSolver *s, double tau, double *x)
+{
+    int i, k;
+    for (i = 0; i < NX; i++) {
+        double v = 0.0;
+        for (k = s->npoly - 1; k >= 0; k--) v = v * tau + s->poly[k][i];
+        x[i] = s->x0[i] + v * tau;
+    }
+    (void)k; (void)tau; (void)x;
+}
+
+/* y(h) for the current f0, ft, u3: the series where it converges, else expm. */
+static int exp_propagate(SLSolver *s, double h, double *x)
+{
+    s->npoly = 0;
+    if (s->jnorm * h <= SL_TAYLOR_NORM) exp_series(s, h);
+    if (s->npoly > 0) { exp_poly_eval(s, h, x); return 0; }
+    return exp_matrix_solution(s, h, x);
+}
+
+static double inf_norm(const double *a)
+{
+    int i, j;
+    double norm = 0.0;
+    for (i = 0; i < NX; i++) {
+        double row = 0.0;
+        for (j = 0; j < NX; j++) row += fabs(a[i * NX + j]);
+        if (row > norm) norm = row;
+    }
+    (void)a;
+    return norm;
+}
+
+/* J, ft, dz/dx, dz/dt and |J| at the step start (the model is evaluated at (t, x0), k[0] and
+ * z0 are its derivatives and indicators). */
+static int exp_jacobian(SLSolver *s, SLModel *m, double t)
+{
+#if SL_MODE_SLOTS > 0
+    double key[SL_DIM(NKEY)];
+    SLModeEntry *e, *oldest = &s->modes[0];
+    int q;
+    model_mode_key(m, key);
+    for (q = 0; q < SL_MODE_SLOTS; q++) {
+        e = &s->modes[q];
+        if (e->used && (NKEY == 0 || memcmp(e->key, key, sizeof(double) * (size_t)NKEY) == 0)) {
+            memcpy(s->jac, e->jac, sizeof s->jac);
+            memcpy(s->ft, e->ft, sizeof s->ft);
+            memcpy(s->zjac, e->zjac, sizeof s->zjac);
+            memcpy(s->zdt, e->zdt, sizeof s->zdt);
+            s->jnorm = e->norm;
+            e->used = ++s->mode_clock;
+            s->jac_valid = 1;
+            s->n_mode_hits++;
+            return 0;
+        }
+        if (e->used < oldest->used) oldest = e;
+    }
+    if (fd_jacobian(s, m, t, 1e-2, 1e-4 * fmax(1.0, fabs(t)))) return -1;
+    s->jnorm = inf_norm(s->jac);
+    memcpy(oldest->key, key, sizeof oldest->key);
+    memcpy(oldest->jac, s->jac, sizeof s->jac);
+    memcpy(oldest->ft, s->ft, sizeof s->ft);
+    memcpy(oldest->zjac, s->zjac, sizeof s->zjac);
+    memcpy(oldest->zdt, s->zdt, sizeof s->zdt);
+    oldest->norm = s->jnorm;
+    oldest->used = ++s->mode_clock;
+    return 0;
+#else
+    /* an affine model is exact for any perturbation: large ones keep rounding small */
+    if (SL_JACOBIAN_CONSTANT ? fd_jacobian(s, m, t, 1e-2, 1e-4 * fmax(1.0, fabs(t)))
+                             : fd_jacobian(s, m, t, sqrt(DBL_EPSILON), 0.0)) return -1;
+    s->jnorm = inf_norm(s->jac);
+    return 0;
+#endif
+}
+
 static int exponential_step(SLSolver *s, SLModel *m, double t, double h, double t1, double *err)
 {
-    /* perturbations large enough that rounding, not curvature, limits the differences */
-    if (!s->jac_valid && rodas_jacobian(s, m, t, 1e-4)) return -1;
-    s->n_lu++;
-    if (affine_solution(s, h, s->x1)) return 1;
-    if (eval_at(s, m, t1, s->x1, s->f1)) return -1;
+    if (!s->jac_valid && exp_jacobian(s, m, t)) return -1;
+    s->hstep = h;
+    memset(s->u3, 0, sizeof s->u3);
+    if (exp_propagate(s, h, s->x1)) return 1;
     *err = 0.0;
+#if !SL_JACOBIAN_CONSTANT
+    {   /* exprb32: the nonlinear remainder at U = x1 forces the order-3 solution */
+        int i, j;
+        if (eval_at(s, m, t1, s->x1, s->f1)) return -1;
+        for (i = 0; i < NX; i++) {
+            double d = s->f1[i] - s->k[0][i] - s->ft[i] * h;
+            for (j = 0; j < NX; j++) d -= s->jac[i * NX + j] * (s->x1[j] - s->x0[j]);
+            s->u3[i] = d / (h * h);
+        }
+        if (exp_propagate(s, h, s->xt)) return 1;
+        for (i = 0; i < NX; i++) {
+            s->f1[i] = s->xt[i] - s->x1[i];   /* error estimate 2 h phi_3(hJ) D */
+            s->x1[i] = s->xt[i];
+        }
+        *err = error_norm(s, s->f1);
+    }
+#endif
+    if (eval_at(s, m, t1, s->x1, s->f1)) return -1;
     return 0;
 }
 
 static void exponential_prepare_dense(SLSolver *s, double h)
 {
-    s->cont[0][0] = h;
+    (void)s; (void)h;   /* the step keeps its series (or matrix data) for the dense output */
 }
 
-static void exponential_dense(const SLSolver *s, double theta, double *x)
+static void exponential_dense(SLSolver *s, double theta, double *x)
 {
-    if (affine_solution(s, theta * s->cont[0][0], x)) copy_x(x, s->x0);
+    double tau = theta * s->hstep;
+    if (s->npoly > 0) exp_poly_eval(s, tau, x);
+    else if (exp_matrix_solution(s, tau, x)) copy_x(x, s->x0);
 }
+
+/* p(tau) = sum_j a[j] tau^j (j <= n) and p'(tau). */
+static double poly_value(const double *a, int n, double tau, double *slope)
+{
+    double p = a[n], d = 0.0;
+    int j;
+    for (j = n - 1; j >= 0; j--) {
+        d = d * tau + p;
+        p = p * tau + a[j];
+    }
+    *slope = d;
+    return p;
+}
+
+/* Smallest tau in (0, h] (to rounding of t0 + tau) at which (p(tau) > 0) differs from
+ * positive_at_0: Newton on a bracket, nudged across the root once converged so that the
+ * bracket closes from both sides; -1 if p(h) does not differ. */
+static double poly_root(const double *a, int n, int positive_at_0, double t0, double h)
+{
+    double lo = 0.0, hi = h, tau, slope, p;
+    double tol = 2.0 * DBL_EPSILON * fmax(fabs(t0), fabs(t0 + h));
+    int iter;
+    p = poly_value(a, n, h, &slope);
+    if ((p > 0.0) == positive_at_0) return -1.0;
+    tau = h * a[0] / (a[0] - p);   /* secant on the bracket */
+    for (iter = 0; iter < 100; iter++) {
+        double next;
+        if (!(tau > lo && tau < hi)) tau = 0.5 * (lo + hi);
+        p = poly_value(a, n, tau, &slope);
+        if ((p > 0.0) == positive_at_0) lo = tau; else hi = tau;
+        if (hi - lo <= tol) break;
+        next = (slope != 0.0) ? tau - p / slope : 0.5 * (lo + hi);
+        if (fabs(next - tau) < 0.5 * tol) next = (tau == lo) ? tau + 0.5 * tol : tau - 0.5 * tol;
+        tau = next;
+    }
+    return hi;
+}
+
+/* Event location on the series: each crossed indicator along the step is the polynomial
+ * z0 + dz/dt tau + dz/dx y(tau) (exact for an affine model), its root is found by Newton,
+ * and the model is evaluated at the first time at or after the earliest root where it shows
+ * the crossing.  Returns 0 with the model evaluated at *tev (states in xt), 1 where this does
+ * not apply (the caller brackets with model evaluations), -1 on failure. */
+static int exp_locate(SLSolver *s, SLModel *m, double t0, double h, double t1, double *tev)
+{
+    double a[SL_TAYLOR_TERMS + 1], best = h, gap;
+    int i, j, k, found = 0, tries;
+    if (s->npoly == 0 || !s->jac_valid) return 1;
+    for (k = 0; k < NZ; k++) {
+        int p0 = s->z0[k] > 0.0, p1 = s->z1[k] > 0.0;
+        double root;
+        if (p0 == p1 || p1 == (m->rel[k] != 0)) continue;
+        a[0] = s->z0[k];
+        for (j = 1; j <= s->npoly; j++) {
+            double v = (j == 1) ? s->zdt[k] : 0.0;
+            for (i = 0; i < NX; i++) v += s->zjac[k * NX + i] * s->poly[j - 1][i];
+            a[j] = v;
+        }
+        root = poly_root(a, s->npoly, p0, t0, best);
+        if (root < 0.0) {
+            if (best == h) return 1;   /* the series does not see this crossing */
+            continue;                  /* it crosses after an earlier root */
+        }
+        best = root;
+        found = 1;
+    }
+    if (!found) return 1;
+    gap = 0.0;
+    for (tries = 0; tries < 6; tries++) {
+        double te = t0 + best + gap;
+        if (te >= t1) te = t1;
+        exponential_dense(s, (te - t0) / h, s->xt);
+        if (te == t1) copy_x(s->xt, s->x1);
+        if (eval_at(s, m, te, s->xt, NULL)) return -1;
+        model_event_indicators(m, s->zt);
+        if (crossed(m, s->z0, s->zt)) {
+#if !SL_JACOBIAN_CONSTANT
+            /* the series is exact only for the affine part: check the bracket's left end too */
+            double ta = t0 + best - fmax(SL_EVENT_TOL * 1e-3, 8.0 * DBL_EPSILON * fabs(t1));
+            if (ta > t0) {
+                exponential_dense(s, (ta - t0) / h, s->xt);
+                if (eval_at(s, m, ta, s->xt, NULL)) return -1;
+                model_event_indicators(m, s->zt);
+                if (crossed(m, s->z0, s->zt)) return 1;
+                exponential_dense(s, (te - t0) / h, s->xt);
+                if (eval_at(s, m, te, s->xt, NULL)) return -1;
+            }
+#endif
+            *tev = te;
+            return 0;
+        }
+        if (te == t1) return 1;
+        gap = (gap == 0.0) ? 2.0 * DBL_EPSILON * fabs(te) + DBL_MIN : 4.0 * gap;
+    }
+    return 1;
+}
+
+/* affine: no error, steps as long as the events allow; exprb32: embedded order 2 */
+#if SL_JACOBIAN_CONSTANT
+#define EXP_ERR_EXP 0.25
+#define EXP_FAC_MAX 1e6
+#else
+#define EXP_ERR_EXP (1.0 / 3.0)
+#define EXP_FAC_MAX 5.0
+#endif
 
 /* Indexed by the generated method ids (config.h); a method added to the
  * Python table without an implementation here is a compile error. */
@@ -540,7 +766,8 @@ static void exponential_dense(const SLSolver *s, double theta, double *x)
 static const SLMethod sl_methods[SL_NUM_METHODS] = {
     [SL_METHOD_DOPRI5] = { dopri_step, dopri_prepare_dense, dopri_dense, 0.2, 10.0 },
     [SL_METHOD_RODAS4] = { rodas_step, rodas_prepare_dense, rodas_dense, 0.25, 6.0 },
-    [SL_METHOD_EXPONENTIAL] = { exponential_step, exponential_prepare_dense, exponential_dense, 0.25, 1e6 }
+    [SL_METHOD_EXPONENTIAL] = { exponential_step, exponential_prepare_dense, exponential_dense,
+                                EXP_ERR_EXP, EXP_FAC_MAX }
 };
 
 /* Locate the earliest indicator crossing in (t0, t1] on the dense output.
@@ -580,7 +807,7 @@ static int locate_event(SLSolver *s, SLModel *m, const SLMethod *meth, double t0
         if (tc > b - 0.45 * tol) tc = b - 0.45 * tol;
         if (!(tc > a && tc < b)) tc = a + 0.5 * w; /* NaN or degenerate */
         meth->dense(s, (tc - t0) / h, s->xt);
-        if (s->method == SL_METHOD_EXPONENTIAL && s->jac_valid) {
+        if (SL_JACOBIAN_CONSTANT && s->method == SL_METHOD_EXPONENTIAL && s->jac_valid) {
             /* exact for a model affine between events: no evaluation needed */
             int i, j;
             for (i = 0; i < NZ; i++) {
@@ -618,12 +845,11 @@ static int count_event(SLSolver *s, SLModel *m, double t)
     return 0;
 }
 
-/* After an event at the current model point (evaluated by eval_at): the
- * outputs, event iteration, then reload x0, k[0], z0 from the model. */
+/* After an event at the current model point (evaluated by eval_at): event
+ * iteration, then reload x0, k[0], z0 from the model. */
 static int restart_after_event(SLSolver *s, SLModel *m)
 {
-    if (sl_rt_evaluate_outputs(m)) return -1;
-    if (sl_rt_event_iteration(m) < 0) return -1;
+    if (sl_rt_event_iteration(m, 0) < 0) return -1;
     get_states(m, s->x0);
     get_derivatives(m, s->k[0]);
     model_event_indicators(m, s->z0);
@@ -662,8 +888,7 @@ static int integrate(SLSolver *s, SLModel *m, double t_end)
     s->t_ok = t;
     get_states(m, s->x0);
     if (eval_at(s, m, t, s->x0, NULL)) return -1;
-    if (sl_rt_evaluate_outputs(m)) return -1;
-    nchanged = sl_rt_event_iteration(m);
+    nchanged = sl_rt_event_iteration(m, 0);
     if (nchanged < 0) return -1;
     if (nchanged > 0) {
         sl_rt_log_event(m, "event at t=%.17g (relations changed at start of step)", t);
@@ -733,11 +958,16 @@ static int integrate(SLSolver *s, SLModel *m, double t_end)
 
         if (NZ > 0 && crossed(m, s->z0, s->z1)) {
             double tev;
+            int located = 1;
             meth->prepare_dense(s, h);
-            if (locate_event(s, m, meth, t, h, t1, &tev)) return -1;
-            meth->dense(s, (tev - t) / h, s->xt);
-            if (tev == t1) copy_x(s->xt, s->x1);
-            if (eval_at(s, m, tev, s->xt, NULL)) return -1;
+            if (s->method == SL_METHOD_EXPONENTIAL) located = exp_locate(s, m, t, h, t1, &tev);
+            if (located < 0) return -1;
+            if (located > 0) {
+                if (locate_event(s, m, meth, t, h, t1, &tev)) return -1;
+                meth->dense(s, (tev - t) / h, s->xt);
+                if (tev == t1) copy_x(s->xt, s->x1);
+                if (eval_at(s, m, tev, s->xt, NULL)) return -1;
+            }
             s->n_state_events++;
             sl_rt_log_event(m, "state event at t=%.17g (step [%.17g, %.17g])", tev, t, t1);
             if (count_event(s, m, tev)) return -1;

@@ -79,8 +79,33 @@
 #if SL_SOLVER_METHOD < 0 || SL_SOLVER_METHOD >= SL_NUM_METHODS
 #error "unknown SL_SOLVER_METHOD (one of SL_METHOD_DOPRI5, SL_METHOD_RODAS4, SL_METHOD_EXPONENTIAL)"
 #endif
-#if SL_SOLVER_METHOD == SL_METHOD_EXPONENTIAL && !SL_JACOBIAN_CONSTANT
-#error "the exponential method needs a model affine in its states between events"
+
+/* Exponential method: terms of the series (solver.c), the norm |J h| up to which a step is
+ * a series, the size of the augmented matrix of longer steps (work arrays only where the
+ * model asks for the method), and the number of modes whose Jacobians are cached (affine
+ * models; bounded to ~4 MB). */
+#ifndef SL_TAYLOR_TERMS
+#define SL_TAYLOR_TERMS 40
+#endif
+#ifndef SL_TAYLOR_NORM
+#define SL_TAYLOR_NORM 2.0
+#endif
+#ifndef NKEY
+#define NKEY 0
+#endif
+#if SL_SOLVER_METHOD == SL_METHOD_EXPONENTIAL
+#define SL_EXP_N (SL_DIM(NX) + 3)
+#define SL_MODE_DOUBLES (NKEY + NX * NX + NX + NZ * NX + NZ + 1)
+#if SL_JACOBIAN_CONSTANT && SL_MODE_DOUBLES <= 32768
+#define SL_MODE_SLOTS 16
+#elif SL_JACOBIAN_CONSTANT && SL_MODE_DOUBLES <= 524288
+#define SL_MODE_SLOTS 1
+#endif
+#else
+#define SL_EXP_N 1
+#endif
+#ifndef SL_MODE_SLOTS
+#define SL_MODE_SLOTS 0
 #endif
 
 #ifndef SL_ATOL_SCALE
@@ -106,6 +131,15 @@
 #ifndef SL_CHATTER_WINDOW
 #define SL_CHATTER_WINDOW (10.0 * SL_EVENT_TOL)
 #endif
+
+/* The Jacobians of one mode of an affine model (exponential method). */
+typedef struct SLModeEntry {
+    double key[SL_DIM(NKEY)];     /* model_mode_key */
+    double jac[SL_DIM(NX) * SL_DIM(NX)], ft[SL_DIM(NX)];
+    double zjac[SL_DIM(NZ) * SL_DIM(NX)], zdt[SL_DIM(NZ)];
+    double norm;                  /* |J| (infinity norm) */
+    unsigned long used;           /* 0: empty; else the solver's mode_clock at the last use */
+} SLModeEntry;
 
 /* Plain data only (no pointers): fmi2GetFMUstate copies it by value. */
 typedef struct SLSolver {
@@ -134,6 +168,20 @@ typedef struct SLSolver {
      * indicators are affine too, and the exponential method locates events
      * on z0 + dz/dx (x - x0) + dz/dt (t - t0) without evaluating the model */
     double zjac[SL_DIM(NZ) * SL_DIM(NX)], zdt[SL_DIM(NZ)];
+    /* exponential method: the step's series y(tau) = sum_k poly[k] tau^(k+1), k < npoly
+     * (npoly = 0: the matrix exponential instead), its step hstep, the forcing u3 of the
+     * nonlinear remainder, |J|, the cache of modes and the matrix work arrays */
+    int npoly;
+    double poly[SL_TAYLOR_TERMS][SL_DIM(NX)];
+    double hstep, jnorm;
+    double u3[SL_DIM(NX)];
+    long n_mode_hits;
+#if SL_MODE_SLOTS > 0
+    unsigned long mode_clock;
+    SLModeEntry modes[SL_MODE_SLOTS];
+#endif
+    double ework[7][SL_EXP_N * SL_EXP_N], ecol[SL_EXP_N];
+    int epiv[SL_EXP_N];
     /* A time event exactly at the end of a doStep is handled there (the outputs
      * at t_end are the values after it), but the master sets the inputs valid
      * at t_end only afterwards: the model as it was just before that event is
@@ -165,11 +213,13 @@ SL_INTERNAL int sl_rt_evaluate_derivatives(SLModel *m);
  * then every variable is evaluated (failure check only). */
 SL_INTERNAL int sl_rt_evaluate_outputs(SLModel *m);
 SL_INTERNAL int sl_rt_check_finite(SLModel *m);
-/* Event iteration at the current time: model_update_relations, re-evaluate,
- * until no relation changes (logs, errors on chattering).  Expects every
- * variable of r to be evaluated on entry; on success r is evaluated with the
- * final relations.  Returns 0 on success. */
-SL_INTERNAL int sl_rt_event_iteration(SLModel *m);
+/* Event iteration at the current time: model_update_relations, re-evaluate
+ * the derivative part (all the relations and when-clauses read), until no
+ * relation changes (logs, errors on chattering).  Expects the derivative part
+ * of r evaluated on entry; on success it is evaluated with the final
+ * relations, and with `outputs` every variable is.  Returns the number of
+ * rounds that changed something, -1 on error. */
+SL_INTERNAL int sl_rt_event_iteration(SLModel *m, int outputs);
 /* Debug message of category logEvents (only if enabled). */
 SL_INTERNAL void sl_rt_log_event(SLModel *m, const char *fmt, ...)
 #if defined(__GNUC__)
