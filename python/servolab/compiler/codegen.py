@@ -584,7 +584,8 @@ def _cache_defines(model):
     for step in model.steps:
         if isinstance(step, LinearSystem) and all(e.free_symbols <= held for row in step.matrix for e in row):
             cache.allocate(len(step.unknowns), len(_varying_entries(step)))
-    return [f"#define NLS {cache.slots}", f"#define NLU {cache.doubles}", f"#define NLP {cache.pivots}"]
+    return [f"#define NLC {cache.systems}", f"#define NLS {cache.slots}", f"#define NLU {cache.doubles}",
+            f"#define NLP {cache.pivots}"]
 
 
 def _held_symbols(model):
@@ -600,7 +601,7 @@ def _varying_entries(step):
 
 
 class _LUCache:
-    """Offsets of the cached factors in SLModel.lu / lu_piv / lu_stamp.
+    """Offsets of the cached factors in SLModel.lu / lu_piv / lu_stamp / lu_last.
 
     A system whose matrix changes only at events keeps the factors of the
     last few matrices it had (switch modes alternate): per slot its varying
@@ -612,13 +613,15 @@ class _LUCache:
     SLOT_BUDGET = 65536
 
     def __init__(self):
+        self.systems = 0
         self.slots = 0
         self.doubles = 0
         self.pivots = 0
 
     def allocate(self, n, nv):
         slots = 1 if nv == 0 else max(1, min(self.MAX_SLOTS, self.SLOT_BUDGET // (n * n + nv)))
-        where = (self.slots, slots, self.doubles, self.pivots)
+        where = (self.systems, self.slots, slots, self.doubles, self.pivots)
+        self.systems += 1
         self.slots += slots
         self.doubles += slots * (nv + n * n)
         self.pivots += slots * n
@@ -652,12 +655,12 @@ def _cached_linear_system(step, c, assign, cache):
     n = len(step.unknowns)
     varying = _varying_entries(step)
     nv = len(varying)
-    stamp, slots, off, piv_off = cache.allocate(n, nv)
+    system, stamp, slots, off, piv_off = cache.allocate(n, nv)
     lines = [f"    {{ /* linear system for {_comment(step.unknowns)}; matrix constant between events */",
              f"        double v[{max(nv, 1)}], b[{n}], *LU;",
              "        int *piv, fresh, slot;"]
     lines += [f"        v[{j}] = {c(e)};" for j, (_, e) in enumerate(varying)]
-    lines.append(f"        slot = sl_lu_cache(m, {stamp}, {slots}, m->lu + {off}, {nv}, {n}, v, &fresh);")
+    lines.append(f"        slot = sl_lu_cache(m, {system}, {stamp}, {slots}, m->lu + {off}, {nv}, {n}, v, &fresh);")
     lines.append(f"        LU = m->lu + {off} + slot * {nv + n * n} + {nv};")
     lines.append(f"        piv = m->lu_piv + {piv_off} + slot * {n};")
     lines.append("        if (fresh) {")

@@ -3,7 +3,6 @@
 #include <math.h>
 #include <float.h>
 #include <stdlib.h>
-#include <string.h>
 #include "model.h"
 #include "solver.h"
 
@@ -79,25 +78,6 @@ done:
 /* Solve A x = b with the factors from a successful sl_lu_factor; b is
  * overwritten by x.  LU and piv are not changed (any number of right-hand
  * sides). */
-void sl_lu_solve(int n, const double *LU, const int *piv, double *b)
-{
-    int i, j;
-    for (i = 0; i < n; i++) {       /* apply the interchanges */
-        int p = piv[i];
-        if (p != i) { double tmp = b[i]; b[i] = b[p]; b[p] = tmp; }
-    }
-    for (i = 1; i < n; i++) {       /* forward substitution, unit L */
-        double s = b[i];
-        for (j = 0; j < i; j++) s -= LU[i * n + j] * b[j];
-        b[i] = s;
-    }
-    for (i = n - 1; i >= 0; i--) {  /* back substitution */
-        double s = b[i];
-        for (j = i + 1; j < n; j++) s -= LU[i * n + j] * b[j];
-        b[i] = s / LU[i * n + i];
-    }
-}
-
 /* Solve A x = b in place (see model.h): A is overwritten by its LU factors,
  * b by the solution.  Returns 0, or the nonzero code of sl_lu_factor. */
 int sl_solve_linear(int n, double *A, double *b)
@@ -114,24 +94,4 @@ int sl_solve_linear(int n, double *A, double *b)
     if (status == 0) sl_lu_solve(n, A, piv, b);
     if (piv != piv_stack) free(piv);
     return status;
-}
-
-int sl_lu_cache(SLModel *m, int stamp, int slots, double *base, int nv, int n, const double *v,
-                int *fresh)
-{
-    size_t stride = (size_t)nv + (size_t)n * (size_t)n, bytes = sizeof(double) * (size_t)nv;
-    unsigned long *st = m->lu_stamp + stamp;
-    int k, oldest = 0;
-    for (k = 0; k < slots; k++) {
-        if (st[k] && (nv == 0 || memcmp(base + (size_t)k * stride, v, bytes) == 0)) {
-            st[k] = ++m->lu_clock;
-            *fresh = 0;
-            return k;
-        }
-        if (st[k] < st[oldest]) oldest = k;
-    }
-    if (nv > 0) memcpy(base + (size_t)oldest * stride, v, bytes);
-    st[oldest] = ++m->lu_clock;
-    *fresh = 1;
-    return oldest;
 }

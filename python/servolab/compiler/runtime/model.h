@@ -26,8 +26,11 @@
 #ifndef NA
 #define NA 0 /* assertions */
 #endif
+#ifndef NLC
+#define NLC 0 /* linear systems whose matrix is constant between events */
+#endif
 #ifndef NLS
-#define NLS 0 /* cache slots of the linear systems whose matrix is constant between events */
+#define NLS 0 /* their cache slots */
 #endif
 #ifndef NLU
 #define NLU 0 /* doubles of those slots (varying matrix entries and LU factors) */
@@ -79,6 +82,7 @@ typedef struct SLModel {
     int lu_piv[SL_DIM(NLP)];
     unsigned long lu_stamp[SL_DIM(NLS)];   /* 0: empty slot, else lu_clock at its last use */
     unsigned long lu_clock;
+    int lu_last[SL_DIM(NLC)];              /* per system: the slot used last, tried first */
     /* Set by the generated code (through sl_log_error) when an evaluation
      * fails; the runtime then returns fmi2Error. */
     int failed;
@@ -161,13 +165,62 @@ SL_INTERNAL int sl_solve_linear(int n, double *A, double *b);
 /* LU factorization with scaled partial pivoting of A (n*n row-major, in
  * place) and the solution with its factors; see linalg.c. */
 SL_INTERNAL int sl_lu_factor(int n, double *A, int *piv);
-SL_INTERNAL void sl_lu_solve(int n, const double *LU, const int *piv, double *b);
-/* The cache slot, of `slots` slots from stamp index `stamp` at base (each: the nv varying
- * matrix entries, then n*n LU factors), for the matrix with varying entries v: the slot with
- * the same entries (*fresh = 0), or the least recently used one with v stored in it
- * (*fresh = 1: fill and factor its LU part). */
-SL_INTERNAL int sl_lu_cache(SLModel *m, int stamp, int slots, double *base, int nv, int n,
-                            const double *v, int *fresh);
+
+/* The solution with the factors of sl_lu_factor (b overwritten by x).  Inline, with the
+ * next one: the generated code calls them with constant sizes, which the compiler unrolls. */
+static inline void sl_lu_solve(int n, const double *LU, const int *piv, double *b)
+{
+    int i, j;
+    for (i = 0; i < n; i++) {       /* apply the interchanges */
+        int p = piv[i];
+        if (p != i) { double tmp = b[i]; b[i] = b[p]; b[p] = tmp; }
+    }
+    for (i = 1; i < n; i++) {       /* forward substitution, unit L */
+        double s = b[i];
+        for (j = 0; j < i; j++) s -= LU[i * n + j] * b[j];
+        b[i] = s;
+    }
+    for (i = n - 1; i >= 0; i--) {  /* back substitution */
+        double s = b[i];
+        for (j = i + 1; j < n; j++) s -= LU[i * n + j] * b[j];
+        b[i] = s / LU[i * n + i];
+    }
+}
+
+static inline int sl_same_entries(const double *a, const double *v, int nv)
+{
+    int j;
+    for (j = 0; j < nv; j++)
+        if (a[j] != v[j]) return 0;
+    return 1;
+}
+
+/* The cache slot of linear system `system`, of its `slots` slots from stamp index `stamp` at
+ * base (each: the nv varying matrix entries, then n*n LU factors), for the matrix with
+ * varying entries v: the slot used last or another with the same entries (*fresh = 0), or
+ * the least recently used one with v stored in it (*fresh = 1: fill and factor its LU part). */
+static inline int sl_lu_cache(SLModel *m, int system, int stamp, int slots, double *base, int nv,
+                              int n, const double *v, int *fresh)
+{
+    const int stride = nv + n * n;
+    unsigned long *st = m->lu_stamp + stamp;
+    int j, k = m->lu_last[system], oldest = 0;
+    *fresh = 0;
+    if (k >= slots || !st[k] || !sl_same_entries(base + k * stride, v, nv)) {
+        for (k = 0; k < slots; k++) {
+            if (st[k] && sl_same_entries(base + k * stride, v, nv)) break;
+            if (st[k] < st[oldest]) oldest = k;
+        }
+        if (k == slots) {   /* not cached: the least recently used slot */
+            k = oldest;
+            for (j = 0; j < nv; j++) base[k * stride + j] = v[j];
+            *fresh = 1;
+        }
+        m->lu_last[system] = k;
+    }
+    st[k] = ++m->lu_clock;
+    return k;
+}
 /* Solve the nonlinear system 0 = f(x) for the variables r[vrs[0..n-1]] by
  * damped Newton iteration from their current values; residual(m, f) and
  * jacobian(m, J) (n*n row-major) evaluate at the values in r.  Returns 0, or

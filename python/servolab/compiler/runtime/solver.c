@@ -503,38 +503,42 @@ static int exp_matrix_solution(SLSolver *s, double tau, double *x)
     return 0;
 }
 
-/* The coefficients c_1..c_K of y(tau) on [0, h] into poly[0..K-1]; s->npoly = K, or 0 if
- * the terms do not fall below double precision within SL_TAYLOR_TERMS. */
+static double max_abs(const double *v)
+{
+    int i;
+    double big = 0.0;
+    for (i = 0; i < NX; i++)
+        if (fabs(v[i]) > big) big = fabs(v[i]);
+    (void)v;
+    return big;
+}
+
+/* The coefficients c_1..c_K of y(tau) on [0, h] into poly[0..K-1], s->npoly = K: the terms
+ * after c_K, bounded by |J h|^(k-3) |F| / k! with F = (h f0, h^2 ft, h^3 u3) (infinity norms),
+ * are below double precision relative to |x0| + |F|.  npoly = 0 if that takes more than
+ * SL_TAYLOR_TERMS terms. */
 static void exp_series(SLSolver *s, double h)
 {
-    int i, j, k, small = 0;
-    double (*c)[SL_DIM(NX)] = s->poly, hk = h;
-    double *scale = s->xt;   /* |x0| + sum of |terms| so far, per state */
+    int i, j, k, n;
+    double (*c)[SL_DIM(NX)] = s->poly;
+    double nu = s->jnorm * h, f = max_abs(s->k[0]) * h + (max_abs(s->ft) * h + max_abs(s->u3) * h * h) * h;
+    double bound = f, limit = 0x1p-54 * (max_abs(s->x0) + f);
     s->npoly = 0;
-    for (i = 0; i < NX; i++) {
-        c[0][i] = s->k[0][i];
-        scale[i] = fabs(s->x0[i]) + fabs(c[0][i]) * h;
-    }
-    for (k = 2; k <= SL_TAYLOR_TERMS; k++) {
+    for (n = 3; n <= SL_TAYLOR_TERMS && bound > limit; n++) bound *= nu / (n + 1);
+    if (n > SL_TAYLOR_TERMS) return;
+    for (i = 0; i < NX; i++) c[0][i] = s->k[0][i];
+    for (k = 2; k <= n; k++) {
         const double *prev = c[k - 2];
         double *cur = c[k - 1], inv = 1.0 / k;
-        int converged = 1;
-        hk *= h;
+        const double *forcing = (k == 2) ? s->ft : (k == 3) ? s->u3 : NULL;
         for (i = 0; i < NX; i++) {
-            double v = (k == 2) ? s->ft[i] : (k == 3) ? s->u3[i] : 0.0;
+            double v = forcing ? forcing[i] : 0.0;
             for (j = 0; j < NX; j++) v += s->jac[i * NX + j] * prev[j];
             cur[i] = v * inv;
         }
-        for (i = 0; i < NX; i++) {
-            double term = fabs(cur[i]) * hk;
-            scale[i] += term;
-            if (term > 0x1p-54 * scale[i]) converged = 0;
-        }
-        /* two negligible terms in a row past the forcing terms: the rest is below rounding */
-        small = converged ? small + 1 : 0;
-        if (k >= 4 && small >= 2) { s->npoly = k; return; }
     }
-    (void)j; (void)scale;
+    s->npoly = n;
+    (void)j;
 }
 
 static void exp_poly_eval(const SLSolver *s, double tau, double *x)
