@@ -23,7 +23,7 @@ equation
   drive2.m = duty2;
   annotation (
     experiment(StartTime=0, StopTime=0.1, Tolerance=1e-6, Interval=1e-4),
-    __servolab(solver="rosenbrock"),
+    __servolab(solver="exponential"),
     Documentation(info="<html>
 <p>The two-axis robot with switch-level H-bridges, free-wheeling diodes and PWM
 (<a href=\"modelica://ServoLab.Drives.PWMBridgeFed\">PWMBridgeFed</a>, as

@@ -20,7 +20,8 @@ from .flatmodel import TIME
 from .model_description import log_categories_c
 
 __all__ = ["generate_config_h", "generate_model_c", "split_evaluation", "c_string", "c_comment",
-           "when_triggers", "affine_between_events", "time_relations", "TimeInstant", "SOLVER_METHODS"]
+           "when_triggers", "affine_between_events", "time_relations", "TimeInstant", "mode_symbols",
+           "time_invariant", "SOLVER_METHODS"]
 
 #: The solvers of the runtime's co-simulation, defined here only: annotation
 #: name (``__servolab(solver="rosenbrock")``) and the C macro of its id, which
@@ -204,7 +205,9 @@ def generate_config_h(model, guid):
     lines.append(f"#define SL_NUM_METHODS {len(_SOLVER_TABLE)}")
     lines.append(f"#define SL_SOLVER_METHOD {method}  /* {_SOLVER_TABLE[method][1]} */")
     lines.append(f"#define SL_JACOBIAN_CONSTANT {int(affine)}")
-    lines.append(f"#define NKEY {len(mode_symbols(model)) if affine else 0}  /* model_mode_key */")
+    exponential = method == SOLVER_METHODS["exponential"]
+    lines.append(f"#define NKEY {len(mode_symbols(model)) if exponential else 0}  /* model_mode_key */")
+    lines.append(f"#define SL_TIME_INVARIANT {int(time_invariant(model))}")
     lines += log_categories_c()
     lines += ["#endif", ""]
     return "\n".join(lines)
@@ -242,8 +245,9 @@ def split_evaluation(model):
     """
     steps = list(model.steps) + list(model.alias_steps)
     needed = {d.symbol for d in model.derivatives} | set(model.pre_of.values())
-    for rel in model.relations:
-        needed |= sympy.sympify(rel.indicator).free_symbols
+    for rel, instant in zip(model.relations, time_relations(model), strict=True):
+        # a time event's relation is updated from its instant (parameters and discrete variables)
+        needed |= sympy.sympify(instant.time if instant else rel.indicator).free_symbols
     for w in model.when_assignments:
         needed |= sympy.sympify(w.expr).free_symbols
         needed.update(*(sympy.sympify(t).free_symbols for t in w.triggers if t != "initial"))
@@ -404,7 +408,8 @@ def generate_model_c(model):
     body.append("    (void)m;")
     body.append("    return next;")
     out.append("double model_next_time_event(const SLModel *m)\n{\n" + "\n".join(body) + "\n}\n")
-    out.append(_mode_key(model, c, affine_between_events(model)))
+    exponential = model.experiment.get("solver") == "exponential"
+    out.append(_mode_key(model, c, exponential))
     return "\n".join(out)
 
 
@@ -548,7 +553,9 @@ def mode_symbols(model):
         initialization) in the coefficients of the states, time and inputs in
         every evaluation step and event indicator: the key of the runtime's
         cache of Jacobians per mode (``model_mode_key``).  Values that enter
-        only the constant terms (a PWM period's edges) are not in it.
+        only the constant terms (a PWM period's edges) are not in it.  For a
+        model that is not affine the coefficients also depend on the states;
+        the key then selects the switched part of the Jacobian.
     """
     held = _held_symbols(model)
     candidates = held - {v.symbol for v in model.variables if v.variability == "fixed"}
@@ -571,9 +578,35 @@ def mode_symbols(model):
     return sorted(found, key=default_sort_key)
 
 
-def _mode_key(model, c, affine):
+def time_invariant(model):
+    """Whether the derivatives and event indicators do not depend on time between events.
+
+    Parameters
+    ----------
+    model : CompiledModel
+
+    Returns
+    -------
+    bool
+        True if no step the solver evaluates reads ``time`` (time events
+        read it only through their instants): df/dt = 0 needs no evaluation
+        (``SL_TIME_INVARIANT``).
+    """
+    eager, _ = split_evaluation(model)
+    instants = time_relations(model)
+    if any(TIME in _symbols(step) for step in eager):
+        return False
+    return all(instant or TIME not in sympy.sympify(rel.indicator).free_symbols
+               for rel, instant in zip(model.relations, instants, strict=True))
+
+
+def _mode_key(model, c, exponential):
     """model_mode_key: the values of :func:`mode_symbols` (see model.h)."""
-    body = [f"    key[{j}] = {c(sym)};" for j, sym in enumerate(mode_symbols(model) if affine else [])]
+    label = {v.symbol: v.name for v in model.variables}
+    for rel in model.relations:
+        label[rel.symbol] = f"relation {rel}"
+    body = [f"    key[{j}] = {c(sym)};  /* {c_comment(label[sym])} */"
+            for j, sym in enumerate(mode_symbols(model) if exponential else [])]
     body += ["    (void)m;", "    (void)key;"]
     return "void model_mode_key(const SLModel *m, double *key)\n{\n" + "\n".join(body) + "\n}\n"
 

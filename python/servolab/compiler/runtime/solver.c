@@ -311,6 +311,12 @@ static int fd_jacobian(SLSolver *s, SLModel *m, double t, double rel_dx, double 
         model_event_indicators(m, s->zt);
         for (i = 0; i < NZ; i++) s->zjac[i * NX + j] = (s->zt[i] - s->z0[i]) / del;
     }
+#if SL_TIME_INVARIANT
+    /* nothing the solver evaluates reads time (code generator): df/dt = dz/dt = 0 */
+    (void)tt; (void)dt;
+    memset(s->ft, 0, sizeof s->ft);
+    memset(s->zdt, 0, sizeof s->zdt);
+#else
     if (!(dt > 0.0)) dt = sqrt(DBL_EPSILON * fmax(1e-5, fabs(t)));
     tt = t + dt;
     dt = tt - t;
@@ -318,6 +324,7 @@ static int fd_jacobian(SLSolver *s, SLModel *m, double t, double rel_dx, double 
     for (i = 0; i < NX; i++) s->ft[i] = (s->f1[i] - s->k[0][i]) / dt;
     model_event_indicators(m, s->zt);
     for (i = 0; i < NZ; i++) s->zdt[i] = (s->zt[i] - s->z0[i]) / dt;
+#endif
     s->n_jacobians++;
     s->jac_valid = 1;
     return 0;
@@ -482,18 +489,18 @@ static int nonzero(const double *v)
 }
 
 /* x = x0 + y(tau) from the matrix exponential of the augmented system
- *   z = (y, 1, tau, tau^2),  z' = [J f0 ft u3; 0 0 0 0; 0 1 0 0; 0 0 2 0] z,
- * with the columns of ft and u3 only where they are nonzero. */
+ *   z = (y, 1, tau, tau^2),  z' = [J f0 u2 u3; 0 0 0 0; 0 1 0 0; 0 0 2 0] z,
+ * with the columns of u2 and u3 only where they are nonzero. */
 static int exp_matrix_solution(SLSolver *s, double tau, double *x)
 {
     double *A = s->ework[0], *E = s->ework[1];
-    int i, j, p = nonzero(s->u3) ? 3 : nonzero(s->ft) ? 2 : 1, n = NX + p;
+    int i, j, p = nonzero(s->u3) ? 3 : nonzero(s->u2) ? 2 : 1, n = NX + p;
     if (n > SL_NA) return 1;   /* not compiled for the exponential method */
     for (i = 0; i < n * n; i++) A[i] = 0.0;
     for (i = 0; i < NX; i++) {
         for (j = 0; j < NX; j++) A[i * n + j] = s->jac[i * NX + j] * tau;
         A[i * n + NX] = s->k[0][i] * tau;
-        if (p > 1) A[i * n + NX + 1] = s->ft[i] * tau;
+        if (p > 1) A[i * n + NX + 1] = s->u2[i] * tau;
         if (p > 2) A[i * n + NX + 2] = s->u3[i] * tau;
     }
     if (p > 1) A[(NX + 1) * n + NX] = tau;
@@ -514,14 +521,14 @@ static double max_abs(const double *v)
 }
 
 /* The coefficients c_1..c_K of y(tau) on [0, h] into poly[0..K-1], s->npoly = K: the terms
- * after c_K, bounded by |J h|^(k-3) |F| / k! with F = (h f0, h^2 ft, h^3 u3) (infinity norms),
+ * after c_K, bounded by |J h|^(k-3) |F| / k! with F = (h f0, h^2 u2, h^3 u3) (infinity norms),
  * are below double precision relative to |x0| + |F|.  npoly = 0 if that takes more than
  * SL_TAYLOR_TERMS terms. */
 static void exp_series(SLSolver *s, double h)
 {
     int i, j, k, n;
     double (*c)[SL_DIM(NX)] = s->poly;
-    double nu = s->jnorm * h, f = max_abs(s->k[0]) * h + (max_abs(s->ft) * h + max_abs(s->u3) * h * h) * h;
+    double nu = s->jnorm * h, f = max_abs(s->k[0]) * h + (max_abs(s->u2) * h + max_abs(s->u3) * h * h) * h;
     double bound = f, limit = 0x1p-54 * (max_abs(s->x0) + f);
     s->npoly = 0;
     for (n = 3; n <= SL_TAYLOR_TERMS && bound > limit; n++) bound *= nu / (n + 1);
@@ -530,7 +537,7 @@ static void exp_series(SLSolver *s, double h)
     for (k = 2; k <= n; k++) {
         const double *prev = c[k - 2];
         double *cur = c[k - 1], inv = 1.0 / k;
-        const double *forcing = (k == 2) ? s->ft : (k == 3) ? s->u3 : NULL;
+        const double *forcing = (k == 2) ? s->u2 : (k == 3) ? s->u3 : NULL;
         for (i = 0; i < NX; i++) {
             double v = forcing ? forcing[i] : 0.0;
             for (j = 0; j < NX; j++) v += s->jac[i * NX + j] * prev[j];
@@ -552,7 +559,7 @@ static void exp_poly_eval(const SLSolver *s, double tau, double *x)
     (void)k; (void)tau; (void)x;
 }
 
-/* y(h) for the current f0, ft, u3: the series where it converges, else expm. */
+/* y(h) for the current f0, u2, u3: the series where it converges, else expm. */
 static int exp_propagate(SLSolver *s, double h, double *x)
 {
     s->npoly = 0;
@@ -575,17 +582,25 @@ static double inf_norm(const double *a)
 }
 
 /* J, ft, dz/dx, dz/dt and |J| at the step start (the model is evaluated at (t, x0), k[0] and
- * z0 are its derivatives and indicators). */
+ * z0 are its derivatives and indicators).  Affine model: exact per mode, cached.  Otherwise
+ * the Jacobian of the current mode is reused for SL_JAC_REUSE accepted steps (the remainder
+ * g then holds its change, and the error estimate sees it) and computed afresh after a
+ * rejected step. */
 static int exp_jacobian(SLSolver *s, SLModel *m, double t)
 {
+    /* an affine model is exact for any perturbation: large ones keep rounding small */
+    const double rel_dx = SL_JACOBIAN_CONSTANT ? 1e-2 : sqrt(DBL_EPSILON);
+    const double dt = SL_JACOBIAN_CONSTANT ? 1e-4 * fmax(1.0, fabs(t)) : 0.0;
 #if SL_MODE_SLOTS > 0
     double key[SL_DIM(NKEY)];
-    SLModeEntry *e, *oldest = &s->modes[0];
+    SLModeEntry *e, *slot = &s->modes[0];
     int q;
     model_mode_key(m, key);
     for (q = 0; q < SL_MODE_SLOTS; q++) {
         e = &s->modes[q];
         if (e->used && (NKEY == 0 || memcmp(e->key, key, sizeof(double) * (size_t)NKEY) == 0)) {
+            slot = e;
+            if (!SL_JACOBIAN_CONSTANT && (s->jac_refresh || s->n_steps - e->born > SL_JAC_REUSE)) break;
             memcpy(s->jac, e->jac, sizeof s->jac);
             memcpy(s->ft, e->ft, sizeof s->ft);
             memcpy(s->zjac, e->zjac, sizeof s->zjac);
@@ -596,49 +611,79 @@ static int exp_jacobian(SLSolver *s, SLModel *m, double t)
             s->n_mode_hits++;
             return 0;
         }
-        if (e->used < oldest->used) oldest = e;
+        if (e->used < slot->used) slot = e;
     }
-    if (fd_jacobian(s, m, t, 1e-2, 1e-4 * fmax(1.0, fabs(t)))) return -1;
+    if (fd_jacobian(s, m, t, rel_dx, dt)) return -1;
+    s->jac_refresh = 0;
     s->jnorm = inf_norm(s->jac);
-    memcpy(oldest->key, key, sizeof oldest->key);
-    memcpy(oldest->jac, s->jac, sizeof s->jac);
-    memcpy(oldest->ft, s->ft, sizeof s->ft);
-    memcpy(oldest->zjac, s->zjac, sizeof s->zjac);
-    memcpy(oldest->zdt, s->zdt, sizeof s->zdt);
-    oldest->norm = s->jnorm;
-    oldest->used = ++s->mode_clock;
+    memcpy(slot->key, key, sizeof slot->key);
+    memcpy(slot->jac, s->jac, sizeof s->jac);
+    memcpy(slot->ft, s->ft, sizeof s->ft);
+    memcpy(slot->zjac, s->zjac, sizeof s->zjac);
+    memcpy(slot->zdt, s->zdt, sizeof s->zdt);
+    slot->norm = s->jnorm;
+    slot->born = s->n_steps;
+    slot->used = ++s->mode_clock;
     return 0;
 #else
-    /* an affine model is exact for any perturbation: large ones keep rounding small */
-    if (SL_JACOBIAN_CONSTANT ? fd_jacobian(s, m, t, 1e-2, 1e-4 * fmax(1.0, fabs(t)))
-                             : fd_jacobian(s, m, t, sqrt(DBL_EPSILON), 0.0)) return -1;
+    if (fd_jacobian(s, m, t, rel_dx, dt)) return -1;
+    s->jac_refresh = 0;
     s->jnorm = inf_norm(s->jac);
     return 0;
 #endif
+}
+
+/* x0 + y(tau) of the last propagation, tau in [0, h]. */
+static int exp_solution(SLSolver *s, double tau, double *x)
+{
+    if (s->npoly > 0) { exp_poly_eval(s, tau, x); return 0; }
+    return exp_matrix_solution(s, tau, x);
+}
+
+/* The remainder g = f(t + tau, x) - f0 - J (x - x0) - ft tau at (tau, x) into g. */
+static int exp_remainder(SLSolver *s, SLModel *m, double t, double tau, const double *x, double *g)
+{
+    int i, j;
+    if (eval_at(s, m, t + tau, x, g)) return -1;
+    for (i = 0; i < NX; i++) {
+        double d = s->k[0][i] + s->ft[i] * tau;
+        for (j = 0; j < NX; j++) d += s->jac[i * NX + j] * (x[j] - s->x0[j]);
+        g[i] -= d;
+    }
+    (void)j;
+    return 0;
 }
 
 static int exponential_step(SLSolver *s, SLModel *m, double t, double h, double t1, double *err)
 {
     if (!s->jac_valid && exp_jacobian(s, m, t)) return -1;
     s->hstep = h;
+    memcpy(s->u2, s->ft, sizeof s->u2);
     memset(s->u3, 0, sizeof s->u3);
     if (exp_propagate(s, h, s->x1)) return 1;
     *err = 0.0;
 #if !SL_JACOBIAN_CONSTANT
-    {   /* exprb32: the nonlinear remainder at U = x1 forces the order-3 solution */
-        int i, j;
-        if (eval_at(s, m, t1, s->x1, s->f1)) return -1;
+    {   /* the remainder g along the predictor U (at h/2 and h), interpolated by
+         * g(tau) = a tau + b tau^2 (g(0) = 0), integrated exactly: the corrector.  Exact for
+         * the affine part; a Jacobian reused from earlier in the mode leaves its change in
+         * the linear term a, which the interpolation captures. */
+        int i;
+        double *g_half = s->k[1], *g_end = s->k[2], *linear = s->k[3];
+        if (exp_solution(s, 0.5 * h, s->xt)) return 1;
+        if (exp_remainder(s, m, t, 0.5 * h, s->xt, g_half)) return -1;
+        if (exp_remainder(s, m, t, h, s->x1, g_end)) return -1;
         for (i = 0; i < NX; i++) {
-            double d = s->f1[i] - s->k[0][i] - s->ft[i] * h;
-            for (j = 0; j < NX; j++) d -= s->jac[i * NX + j] * (s->x1[j] - s->x0[j]);
-            s->u3[i] = d / (h * h);
+            s->u2[i] = s->ft[i] + g_end[i] / h;     /* linear interpolation only: for the error */
+            s->u3[i] = 0.0;
         }
-        if (exp_propagate(s, h, s->xt)) return 1;
+        if (exp_propagate(s, h, linear)) return 1;
         for (i = 0; i < NX; i++) {
-            s->f1[i] = s->xt[i] - s->x1[i];   /* error estimate 2 h phi_3(hJ) D */
-            s->x1[i] = s->xt[i];
+            s->u2[i] = s->ft[i] + (4.0 * g_half[i] - g_end[i]) / h;
+            s->u3[i] = 2.0 * (g_end[i] - 2.0 * g_half[i]) / (h * h);
         }
-        *err = error_norm(s, s->f1);
+        if (exp_propagate(s, h, s->x1)) return 1;
+        for (i = 0; i < NX; i++) linear[i] = s->x1[i] - linear[i];
+        *err = error_norm(s, linear);
     }
 #endif
     if (eval_at(s, m, t1, s->x1, s->f1)) return -1;
@@ -652,9 +697,7 @@ static void exponential_prepare_dense(SLSolver *s, double h)
 
 static void exponential_dense(SLSolver *s, double theta, double *x)
 {
-    double tau = theta * s->hstep;
-    if (s->npoly > 0) exp_poly_eval(s, tau, x);
-    else if (exp_matrix_solution(s, tau, x)) copy_x(x, s->x0);
+    if (exp_solution(s, theta * s->hstep, x)) copy_x(x, s->x0);
 }
 
 /* p(tau) = sum_j a[j] tau^j (j <= n) and p'(tau). */
@@ -933,6 +976,10 @@ static int integrate(SLSolver *s, SLModel *m, double t_end)
 
         if (rc > 0 || err > 1.0) {   /* reject */
             s->n_rejected++;
+            if (!SL_JACOBIAN_CONSTANT && s->method == SL_METHOD_EXPONENTIAL) {
+                s->jac_valid = 0;      /* a reused Jacobian may be the cause: a fresh one */
+                s->jac_refresh = 1;
+            }
             last_rejected = 1;
             s->h = h * (rc > 0 ? FAC_SINGULAR : fmax(FAC_MIN, fmin(1.0, fac)));
             hmin = 16.0 * DBL_EPSILON * fmax(1.0, fabs(t));

@@ -93,12 +93,18 @@
 #ifndef NKEY
 #define NKEY 0
 #endif
+#ifndef SL_TIME_INVARIANT   /* config.h: nothing the solver evaluates reads time */
+#define SL_TIME_INVARIANT 0
+#endif
+#ifndef SL_JAC_REUSE        /* accepted steps a non-affine model's mode Jacobian is reused */
+#define SL_JAC_REUSE 20
+#endif
 #if SL_SOLVER_METHOD == SL_METHOD_EXPONENTIAL
 #define SL_EXP_N (SL_DIM(NX) + 3)
 #define SL_MODE_DOUBLES (NKEY + NX * NX + NX + NZ * NX + NZ + 1)
-#if SL_JACOBIAN_CONSTANT && SL_MODE_DOUBLES <= 32768
+#if SL_MODE_DOUBLES <= 32768
 #define SL_MODE_SLOTS 16
-#elif SL_JACOBIAN_CONSTANT && SL_MODE_DOUBLES <= 524288
+#elif SL_MODE_DOUBLES <= 524288
 #define SL_MODE_SLOTS 1
 #endif
 #else
@@ -138,6 +144,7 @@ typedef struct SLModeEntry {
     double jac[SL_DIM(NX) * SL_DIM(NX)], ft[SL_DIM(NX)];
     double zjac[SL_DIM(NZ) * SL_DIM(NX)], zdt[SL_DIM(NZ)];
     double norm;                  /* |J| (infinity norm) */
+    long born;                    /* n_steps when it was computed */
     unsigned long used;           /* 0: empty; else the solver's mode_clock at the last use */
 } SLModeEntry;
 
@@ -169,12 +176,13 @@ typedef struct SLSolver {
      * on z0 + dz/dx (x - x0) + dz/dt (t - t0) without evaluating the model */
     double zjac[SL_DIM(NZ) * SL_DIM(NX)], zdt[SL_DIM(NZ)];
     /* exponential method: the step's series y(tau) = sum_k poly[k] tau^(k+1), k < npoly
-     * (npoly = 0: the matrix exponential instead), its step hstep, the forcing u3 of the
-     * nonlinear remainder, |J|, the cache of modes and the matrix work arrays */
-    int npoly;
+     * (npoly = 0: the matrix exponential instead), its step hstep, the forcing by time and
+     * the interpolated remainder (u2 tau + u3 tau^2), |J|, the cache of modes and the
+     * matrix work arrays */
+    int npoly, jac_refresh;
     double poly[SL_TAYLOR_TERMS][SL_DIM(NX)];
     double hstep, jnorm;
-    double u3[SL_DIM(NX)];
+    double u2[SL_DIM(NX)], u3[SL_DIM(NX)];
     long n_mode_hits;
 #if SL_MODE_SLOTS > 0
     unsigned long mode_clock;
