@@ -1,19 +1,28 @@
-"""Speed of the PWM plants (issue 4), side by side in one run.
+"""Speed of the switch-level PWM drive (issue 11), side by side in one run.
 
-1. PWMDrive (20 kHz bipolar PWM, every edge an event) under a 1 kHz PI speed loop
-   (``servolab.cosimulate``), 1 s simulated: real-time factor (target >= 1x, aim 5x).
-   Also a bare Plant step loop with 1 ms steps (no controller), for the master's share.
-2. The same Modelica model with rumoca's own ``simulate`` (constant m = 0.5, output
-   interval 1e-4 s, a short interval since it is slow) against the PWMDrive FMU on the
-   same task (constant m, 1e-4 s steps): wall time per simulated second (target >= 60x).
-   rumoca's result is checked too: the number of PWM periods it ran (pwm.k) and its
-   mean current against the FMU's.
-3. AveragedDrive under the same 1 kHz loop: real-time factor (target >= 50x).
+Default PWMDrive (20 kHz bipolar PWM, sawtooth, every gate edge a time event, every diode
+turn-on/off a state event), 1 s simulated unless ``--stop`` says otherwise:
 
-    python benchmarks/pwm_speed.py [--rumoca-interval 0.01] [--repeat 3]
+1. under a 1 kHz Python PI speed loop (``servolab.cosimulate``): real-time factor (target >= 30x,
+   aim 60x);
+2. the same FMU without the controller: a bare Plant loop of 1 ms doSteps at m = 0.5;
+3. fmpy Model Exchange + CVode on the same FMU (m = 0.5, output every 1 ms) -- what a user
+   would pick instead; run for ``--me-stop`` (it is slow) and scaled;
+4. the compiled exact reference of the same circuit (``pwm_reference.py``: numba, closed-form
+   2x2 exponentials per switching interval, Newton roots; the optional ``bench`` extra) and the
+   FMU/reference time ratio;
+5. AveragedDrive under the same 1 kHz loop (target >= 100x).
+
+rumoca's own ``simulate`` is not compared: rumoca 0.10.2 does not resolve this model's
+switching (it ran a fraction of the PWM periods), so it is no anchor (README).
+
+    python benchmarks/pwm_speed.py [--stop 1] [--me-stop 0.02] [--repeat 3]
 """
 
 import argparse
+import importlib.util
+import statistics
+import sys
 import time
 from pathlib import Path
 
@@ -26,88 +35,92 @@ from servolab.control import PI
 ROOT = Path(__file__).resolve().parents[1]
 MANIFEST = ROOT / "fmus" / "manifest.toml"
 
-WRAPPER = "model W\n  ServoLab.Plants.PWMDrive p(m=0.5, tau_ext=0);\nend W;\n"
-
 
 def speed_loop():
+    """The 1 kHz PI speed loop of the benchmark."""
     return PI(0.3, 27.0, 1e-3, setpoint=8.0, measurement="w_l", command="m", u_min=-1, u_max=1)
 
 
-def best_of(repeat, fn):
+def median_of(repeat, fn):
+    """Median wall time of ``repeat`` calls and the last result (the machine is shared)."""
     times, out = [], None
     for _ in range(repeat):
         t0 = time.perf_counter()
         out = fn()
         times.append(time.perf_counter() - t0)
-    return min(times), out
-
-
-def fmu_constant_m(path, stop, dt=1e-4, m=0.5):
-    with Plant.open(path, dict(m=m)) as d:
-        n = int(round(stop / dt))
-        y = d.sample(np.arange(1, n + 1) * dt, ["i", "w_m"])
-    return y
+    return statistics.median(times), out
 
 
 def bare_loop(path, stop, h=1e-3):
-    with Plant.open(path, dict(m=0.5)) as d:
+    """1 ms doSteps at constant m = 0.5; returns (i, w_m, phi_m) at the end."""
+    with Plant.open(path, {"m": 0.5}) as drive:
         for k in range(1, int(round(stop / h)) + 1):
-            d.step_to(k * h)
-        return d.get(["w_l"])
+            drive.step_to(k * h)
+        return drive.get(["i", "w_m", "phi_m"])
+
+
+def me_cvode(path, stop):
+    """fmpy's Model Exchange with CVode on the same FMU (m = 0.5); None if it fails."""
+    from fmpy import simulate_fmu
+    try:
+        return simulate_fmu(str(path), fmi_type="ModelExchange", solver="CVode", stop_time=stop,
+                            output_interval=1e-3, start_values={"m": 0.5}, output=["i", "w_m", "phi_m"])
+    except Exception as exc:   # fmpy raises bare Exceptions (CVode "tout too close to t0")
+        print(f"  fmpy ME + CVode failed: {exc}")
+        return None
+
+
+def load_reference():
+    """benchmarks/pwm_reference.py, or None when numba (the ``bench`` extra) is missing."""
+    if importlib.util.find_spec("numba") is None or not (ROOT / "benchmarks" / "pwm_reference.py").exists():
+        return None
+    spec = importlib.util.spec_from_file_location("pwm_reference", ROOT / "benchmarks" / "pwm_reference.py")
+    module = importlib.util.module_from_spec(spec)
+    sys.modules["pwm_reference"] = module
+    spec.loader.exec_module(module)
+    return module
 
 
 def main(argv=None):
+    """Run the benchmark and print the table (see the module docstring)."""
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--stop", type=float, default=1.0, help="simulated time of the loops [s]")
-    ap.add_argument("--rumoca-interval", type=float, default=0.01,
-                    help="simulated time of the rumoca comparison [s]")
+    ap.add_argument("--me-stop", type=float, default=0.02, help="simulated time of fmpy ME + CVode [s]")
     ap.add_argument("--repeat", type=int, default=3)
     args = ap.parse_args(argv)
-
     pwm = examples.plant_fmu("PWMDrive", MANIFEST)
     avg = examples.plant_fmu("AveragedDrive", MANIFEST)
-    stop = args.stop
+    stop, rep = args.stop, args.repeat
 
-    t_pwm, res = best_of(args.repeat, lambda: servolab.cosimulate(pwm, speed_loop(), stop_time=stop,
-                                                               output_interval=1e-3))
-    t_bare, _ = best_of(args.repeat, lambda: bare_loop(pwm, stop))
-    t_avg, res_avg = best_of(args.repeat, lambda: servolab.cosimulate(avg, speed_loop(),
-                                                                   stop_time=stop,
-                                                                   output_interval=1e-3))
-    rtf_pwm, rtf_bare, rtf_avg = stop / t_pwm, stop / t_bare, stop / t_avg
-
-    import rumoca
-    T = args.rumoca_interval
-    session = rumoca.Session(roots=[str(ROOT / "modelica")])
-    t0 = time.perf_counter()
-    model = session.loads(WRAPPER, model="W", filename="W.mo")
-    t_load = time.perf_counter() - t0
-    t_rum, rres = best_of(1, lambda: model.simulate(t=(0.0, T), dt=1e-4))
-    d = rres.to_dict()
-    k_end = float(np.asarray(d["data"].get("p.pwm.k", [np.nan]))[-1])
-    i_rum = np.asarray(d["data"]["p.i"], float)
-    t_fmu_c, y = best_of(args.repeat, lambda: fmu_constant_m(pwm, T))
-    per_s_rum, per_s_fmu = t_rum / T, t_fmu_c / T
-
-    print(f"PWMDrive, {stop:g} s, 20 kHz PWM, PI speed loop at 1 kHz (cosimulate): "
-          f"{t_pwm:.3f} s wall -> real-time factor {rtf_pwm:.2f}x (target >= 1x, aim 5x); "
-          f"final w_l = {res.samples['w_l'][-1]:.4g} rad/s")
-    print(f"PWMDrive, bare Plant loop, 1 ms doSteps, m = 0.5: {t_bare:.3f} s wall -> "
-          f"{rtf_bare:.2f}x real time")
-    print(f"AveragedDrive, same loop: {t_avg:.4f} s wall -> real-time factor {rtf_avg:.1f}x "
-          f"(target >= 50x); final w_l = {res_avg.samples['w_l'][-1]:.4g} rad/s")
-    print(f"rumoca {rumoca.version() if callable(getattr(rumoca, 'version', None)) else ''} "
-          f"simulate, {T:g} s, dt = 1e-4: load {t_load:.2f} s, simulate {t_rum:.3f} s -> "
-          f"{per_s_rum:.3g} s per simulated second")
-    print(f"PWMDrive FMU, same task (constant m = 0.5, 1e-4 s steps): {t_fmu_c:.4f} s -> "
-          f"{per_s_fmu:.3g} s per simulated second")
-    print(f"ratio rumoca / FMU per simulated second: {per_s_rum / per_s_fmu:.3g}x (target >= 60x)")
-    print(f"  rumoca ran {k_end:g} PWM periods (expected {T * 20e3:g}); mean i rumoca "
-          f"{i_rum.mean():.4g} A vs FMU {y[:, 0].mean():.4g} A"
-          + ("  <- rumoca does not resolve the PWM switching" if not k_end > T * 20e3 * 0.9
-             else ""))
-    return {"rtf_pwm": rtf_pwm, "rtf_bare": rtf_bare, "rtf_avg": rtf_avg,
-            "rumoca_ratio": per_s_rum / per_s_fmu, "rumoca_periods": k_end}
+    t_loop, res = median_of(rep, lambda: servolab.cosimulate(pwm, speed_loop(), stop_time=stop,
+                                                             output_interval=1e-3))
+    t_bare, y_bare = median_of(rep, lambda: bare_loop(pwm, stop))
+    t_avg, res_avg = median_of(rep, lambda: servolab.cosimulate(avg, speed_loop(), stop_time=stop,
+                                                                output_interval=1e-3))
+    t_me, me = median_of(1, lambda: me_cvode(pwm, args.me_stop))
+    reference = load_reference()
+    rows = [("PWMDrive + 1 kHz Python PI loop (cosimulate)", t_loop, stop, ">= 30x (aim 60x)"),
+            ("PWMDrive bare Plant loop, 1 ms doSteps, m = 0.5", t_bare, stop, ""),
+            ("fmpy ME + CVode on the same FMU, m = 0.5", t_me if me is not None else float("nan"),
+             args.me_stop, ""),
+            ("AveragedDrive + 1 kHz Python PI loop", t_avg, stop, ">= 100x")]
+    if reference is not None:
+        reference.simulate(1e-3, 0.5)   # JIT compilation outside the timing
+        t_ref, y_ref = median_of(rep, lambda: reference.simulate(stop, 0.5))
+        rows.insert(3, ("compiled exact reference (numba), m = 0.5", t_ref, stop, ""))
+    print(f"{'case':52s} {'sim [s]':>8s} {'wall [s]':>9s} {'x real time':>12s}  target")
+    for name, wall, simulated, target in rows:
+        print(f"{name:52s} {simulated:8.3g} {wall:9.4f} {simulated / wall:12.1f}  {target}")
+    print(f"PI loop final w_l = {res.samples['w_l'][-1]:.6g} rad/s (AveragedDrive {res_avg.samples['w_l'][-1]:.6g})")
+    if me is not None:
+        print(f"FMU CS vs fmpy ME + CVode per simulated second: {(t_me / args.me_stop) / (t_bare / stop):.1f}x faster")
+    if reference is not None:
+        print(f"FMU (bare loop) / compiled reference time: {t_bare / t_ref:.2f}; "
+              f"final (i, w_m, phi_m) relative difference "
+              f"{np.max(np.abs(np.asarray(y_bare) - np.asarray(y_ref)[:3]) / np.abs(np.asarray(y_ref)[:3])):.2e}")
+    else:
+        print("compiled reference skipped: numba is not installed (pip install -e .[bench])")
+    return {"rtf_loop": stop / t_loop, "rtf_bare": stop / t_bare, "rtf_avg": stop / t_avg}
 
 
 if __name__ == "__main__":

@@ -4,6 +4,7 @@ importer that builds them with strict flags gets no noise and no undefined-behav
 import shutil
 import subprocess
 import zipfile
+from xml.etree import ElementTree
 
 import pytest
 
@@ -19,7 +20,10 @@ def test_sources_compile_without_warnings(fmu, tmp_path, model):
     with zipfile.ZipFile(fmu(model)) as zf:
         zf.extractall(tmp_path)
     sources = tmp_path / "sources"
-    for c_file in sorted(sources.glob("*.c")):
+    root = ElementTree.parse(tmp_path / "modelDescription.xml").getroot()
+    listed = [f.get("name") for f in root.find("CoSimulation").iter("File")]
+    assert listed == ["fmu.c"]   # one translation unit: it includes the other files
+    for c_file in (sources / name for name in listed):
         out = subprocess.run([cc, "-std=c99", "-Wall", "-Wextra", "-Wpedantic", "-Werror", "-c",
                               "-I", str(sources), str(c_file), "-o", str(tmp_path / "unit.o")],
                              capture_output=True, text=True)

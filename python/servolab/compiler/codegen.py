@@ -216,7 +216,7 @@ def generate_config_h(model, guid):
 def _array(ctype, name, values, per_line=8):
     values = list(values) or ["0"]
     rows = [", ".join(values[i:i + per_line]) for i in range(0, len(values), per_line)]
-    return f"const {ctype} {name}[SL_DIM({len(values) if values != ['0'] else 0})] = {{\n    " + \
+    return f"static const {ctype} {name}[SL_DIM({len(values) if values != ['0'] else 0})] = {{\n    " + \
         ",\n    ".join(rows) + "\n};\n"
 
 

@@ -30,7 +30,9 @@ __all__ = ["build_fmu", "check_out_dir", "inputs_digest", "generate_sources", "R
 
 #: The fixed C runtime shipped inside the servolab package.
 RUNTIME_DIR = Path(__file__).with_name("runtime")
-_RUNTIME_SOURCES = ("fmi2.c", "solver.c", "linalg.c", "nonlinear.c")
+_RUNTIME_SOURCES = ("fmu.c", "fmi2.c", "solver.c", "linalg.c", "nonlinear.c")
+#: The one translation unit (it includes the other .c files): what is compiled and listed.
+_UNIT = "fmu.c"
 _RUNTIME_HEADERS = ("model.h", "solver.h")
 _FMI_HEADERS = ("fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.h")
 _ZIP_DATE = (1980, 1, 1, 0, 0, 0)
@@ -163,6 +165,7 @@ def generate_sources(model):
         files[name] = (RUNTIME_DIR / name).read_text()
     for name in _FMI_HEADERS:
         files[name] = (headers_dir / name).read_text()
+    files["fmi2Functions.h"] = _with_function_prefix(files["fmi2Functions.h"])
     files["model.c"] = generate_model_c(model)
     # config.h is hashed too, with a placeholder where the GUID goes
     files["config.h"] = generate_config_h(model, "{GUID}")
@@ -173,6 +176,22 @@ def generate_sources(model):
     guid = f"{{{h[0:8]}-{h[8:12]}-{h[12:16]}-{h[16:20]}-{h[20:32]}}}"
     files["config.h"] = generate_config_h(model, guid)
     return files, guid
+
+
+def _with_function_prefix(header):
+    """fmpy's fmi2Functions.h with the FMI 2.0 standard's FMI2_FUNCTION_PREFIX (fmpy drops it)."""
+    fixed = "#define fmi2FullName(name) name"
+    if fixed not in header:
+        raise ToolchainError("fmpy's fmi2Functions.h has changed: cannot add FMI2_FUNCTION_PREFIX")
+    standard = ("#if defined(FMI2_FUNCTION_PREFIX)\n"
+                "  #define fmi2Paste(a,b)     a ## b\n"
+                "  #define fmi2PasteB(a,b)    fmi2Paste(a,b)\n"
+                "  #define fmi2FullName(name) fmi2PasteB(FMI2_FUNCTION_PREFIX, name)\n"
+                "#else\n"
+                "  #define fmi2FullName(name) name\n"
+                "#endif")
+    return header.replace(fixed, standard, 1).replace("This definition has been changed to add no prefix.",
+                                                      "As in the FMI 2.0 standard headers (servolab).")
 
 
 def _compile(sources_dir, c_files, output):
@@ -290,7 +309,7 @@ def build_fmu(path, model, out_dir, *, stamp=None):
     flat = load_flat_model(path, model)
     compiled = compile_flat_model(flat, identifier)
     files, guid = generate_sources(compiled)
-    c_files = sorted(n for n in files if n.endswith(".c"))
+    c_files = [_UNIT]
     xml = model_description_xml(compiled, guid, c_files,
                                 f"servolab {__version__} (rumoca {RUMOCA_VERSION})")
     folder, ext = platform_folder()

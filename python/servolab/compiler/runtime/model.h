@@ -40,12 +40,13 @@
 #endif
 
 /* Symbols shared between the runtime's and the generated C files but not
- * part of the FMI API: hidden from the shared library's dynamic symbol
- * table whatever the compiler flags (the FMU exports only fmi2* functions). */
-#if (defined(__GNUC__) || defined(__clang__)) && !defined(_WIN32) && !defined(__CYGWIN__)
-#define SL_INTERNAL __attribute__((visibility("hidden")))
+ * part of the FMI API: static, as the FMU is one translation unit (fmu.c
+ * includes the other files), so they are neither exported nor visible to
+ * other FMUs linked into the same program.  Not every model uses every one. */
+#if defined(__GNUC__) || defined(__clang__)
+#define SL_INTERNAL static __attribute__((unused))
 #else
-#define SL_INTERNAL
+#define SL_INTERNAL static
 #endif
 
 /* Keep arrays non-empty so models without states or events compile. */
@@ -91,11 +92,11 @@ typedef struct SLModel {
 } SLModel;
 
 /* Tables generated in model.c */
-SL_INTERNAL extern const unsigned int sl_state_vr[SL_DIM(NX)];      /* value reference of each state x[i] */
-SL_INTERNAL extern const unsigned int sl_derivative_vr[SL_DIM(NX)]; /* value reference of der(x[i]) */
-SL_INTERNAL extern const unsigned char sl_var_type[SL_DIM(NR)];     /* SLType of r[vr] */
-SL_INTERNAL extern const unsigned char sl_var_causality[SL_DIM(NR)];/* SLCausality of r[vr] */
-SL_INTERNAL extern const char *const sl_var_name[SL_DIM(NR)];       /* Modelica name of r[vr], for messages */
+SL_INTERNAL const unsigned int sl_state_vr[SL_DIM(NX)];      /* value reference of each state x[i] */
+SL_INTERNAL const unsigned int sl_derivative_vr[SL_DIM(NX)]; /* value reference of der(x[i]) */
+SL_INTERNAL const unsigned char sl_var_type[SL_DIM(NR)];     /* SLType of r[vr] */
+SL_INTERNAL const unsigned char sl_var_causality[SL_DIM(NR)];/* SLCausality of r[vr] */
+SL_INTERNAL const char *const sl_var_name[SL_DIM(NR)];       /* Modelica name of r[vr], for messages */
 
 /* Set every variable to its start value / default (the values after
  * fmi2Instantiate and fmi2Reset). */

@@ -640,6 +640,7 @@ static int exp_solution(SLSolver *s, double tau, double *x)
     return exp_matrix_solution(s, tau, x);
 }
 
+#if !SL_JACOBIAN_CONSTANT
 /* The remainder g = f(t + tau, x) - f0 - J (x - x0) - ft tau at (tau, x) into g. */
 static int exp_remainder(SLSolver *s, SLModel *m, double t, double tau, const double *x, double *g)
 {
@@ -653,6 +654,7 @@ static int exp_remainder(SLSolver *s, SLModel *m, double t, double tau, const do
     (void)j;
     return 0;
 }
+#endif
 
 static int exponential_step(SLSolver *s, SLModel *m, double t, double h, double t1, double *err)
 {
