@@ -432,54 +432,67 @@ fmi2Status fmi2SetDebugLogging(fmi2Component comp, fmi2Boolean loggingOn, size_t
     return fmi2OK;
 }
 
+/* An error before the instance exists: straight to the importer's logger. */
+static void log_early(const fmi2CallbackFunctions *f, fmi2String name, const char *fmt, ...)
+    SL_PRINTF(3, 4);
+static void log_early(const fmi2CallbackFunctions *f, fmi2String name, const char *fmt, ...)
+{
+    char buf[1024];
+    va_list ap;
+    if (!f->logger) return;
+    va_start(ap, fmt);
+    vsnprintf(buf, sizeof buf, fmt, ap);
+    va_end(ap);
+    f->logger(f->componentEnvironment, name ? name : "?", fmi2Error, "logStatusError", "%s", buf);
+}
+
 fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2String fmuGUID,
                               fmi2String fmuResourceLocation,
                               const fmi2CallbackFunctions *functions, fmi2Boolean visible,
                               fmi2Boolean loggingOn)
 {
-    SLInstance tmp, *c;
+    /* the instance (its solver holds NX*NX matrices) lives on the heap only: validate the
+     * arguments first, logging through the callbacks directly */
+    SLInstance *c;
     size_t len;
     int i;
     (void)fmuResourceLocation;
     (void)visible;
-
-    /* a temporary instance so that errors can be logged before allocation */
-    memset(&tmp, 0, sizeof tmp);
-    tmp.name = (char *)(instanceName ? instanceName : "?");
-    if (functions) {
-        tmp.logger = functions->logger;
-        tmp.alloc_mem = functions->allocateMemory;
-        tmp.free_mem = functions->freeMemory;
-        tmp.env = functions->componentEnvironment;
-    }
     if (!functions) return NULL;
     if (!instanceName || !instanceName[0]) {
-        LOG_ERR(&tmp, "fmi2Instantiate: missing instance name");
+        log_early(functions, instanceName, "fmi2Instantiate: missing instance name");
         return NULL;
     }
     if (!fmuGUID || strcmp(fmuGUID, INSTANTIATION_TOKEN) != 0) {
-        LOG_ERR(&tmp, "fmi2Instantiate: wrong GUID %s (expected %s)",
-                fmuGUID ? fmuGUID : "(null)", INSTANTIATION_TOKEN);
+        log_early(functions, instanceName, "fmi2Instantiate: wrong GUID %s (expected %s)",
+                  fmuGUID ? fmuGUID : "(null)", INSTANTIATION_TOKEN);
         return NULL;
     }
     if (fmuType != fmi2ModelExchange && fmuType != fmi2CoSimulation) {
-        LOG_ERR(&tmp, "fmi2Instantiate: unknown fmuType %d", (int)fmuType);
+        log_early(functions, instanceName, "fmi2Instantiate: unknown fmuType %d", (int)fmuType);
         return NULL;
     }
-    if ((tmp.alloc_mem == NULL) != (tmp.free_mem == NULL)) {
-        LOG_ERR(&tmp, "fmi2Instantiate: allocateMemory and freeMemory must both be given");
+    if ((functions->allocateMemory == NULL) != (functions->freeMemory == NULL)) {
+        log_early(functions, instanceName,
+                  "fmi2Instantiate: allocateMemory and freeMemory must both be given");
         return NULL;
     }
-    c = (SLInstance *)mem_alloc(&tmp, sizeof(SLInstance));
+    c = (SLInstance *)(functions->allocateMemory ? functions->allocateMemory(1, sizeof(SLInstance))
+                                                 : calloc(1, sizeof(SLInstance)));
     if (!c) {
-        LOG_ERR(&tmp, "fmi2Instantiate: out of memory");
+        log_early(functions, instanceName, "fmi2Instantiate: out of memory (%lu bytes)",
+                  (unsigned long)sizeof(SLInstance));
         return NULL;
     }
-    *c = tmp;
+    memset(c, 0, sizeof *c);
+    c->logger = functions->logger;
+    c->alloc_mem = functions->allocateMemory;
+    c->free_mem = functions->freeMemory;
+    c->env = functions->componentEnvironment;
     len = strlen(instanceName);
     c->name = (char *)mem_alloc(c, len + 1);
     if (!c->name) {
-        LOG_ERR(&tmp, "fmi2Instantiate: out of memory");
+        log_early(functions, instanceName, "fmi2Instantiate: out of memory");
         mem_free(c, c);
         return NULL;
     }
@@ -982,7 +995,7 @@ fmi2Status fmi2GetDerivatives(fmi2Component comp, fmi2Real derivatives[], size_t
 
 fmi2Status fmi2GetEventIndicators(fmi2Component comp, fmi2Real eventIndicators[], size_t ni)
 {
-    double z[SL_DIM(NZ)];
+    double z[SL_DIM(NZ)] = {0.0};
     size_t i;
     CHECK_ME("fmi2GetEventIndicators", MASK_ME_GET);
     if (check_n(c, "fmi2GetEventIndicators", ni, NZ, eventIndicators)) return fmi2Error;
