@@ -15,6 +15,7 @@ package SIunits "SI types with units used in ServoLab (subset of Modelica.Units.
   type AngularAcceleration = Real (final quantity="AngularAcceleration", final unit="rad/s2") "Angular acceleration";
   type Torque = Real (final quantity="Torque", final unit="N.m") "Torque";
   type Inertia = Real (final quantity="MomentOfInertia", final unit="kg.m2", min=0) "Moment of inertia";
+  type RotationalSpringConstant = Real (final quantity="RotationalSpringConstant", final unit="N.m/rad") "Rotational (torsional) spring constant";
   type RotationalDampingConstant = Real (final quantity="RotationalDampingConstant", final unit="N.m.s/rad") "Rotational (viscous) damping constant";
   type ElectricalTorqueConstant = Real (final quantity="ElectricalTorqueConstant", final unit="N.m/A") "Torque constant (equal to the back-EMF constant in V.s/rad)";
   type Length = Real (final quantity="Length", final unit="m") "Length";
