@@ -480,43 +480,49 @@ def cosimulate(fmu, controller, stop_time=0.5, start_values=None, sensors=(), de
     """
     settings = _Settings(controller, stop_time, delay, output_interval, tolerance)
     sensors = list(sensors)
+    with _plant_for(fmu) as plant:
+        return _run(plant, controller, settings, sensors, start_values)
+
+
+def _run(plant, controller, settings, sensors, start_values):
+    """The master loop of :func:`cosimulate` on an open `plant` (a :class:`Plant`, or
+    anything with its interface: the system of :mod:`servolab.sim.system`)."""
     times, is_sample, is_apply = _time_grid(settings.n_samples, settings.sample_period,
                                             settings.delay, settings.stop_time,
                                             settings.output_interval)
-    with _plant_for(fmu) as plant:
-        layout = _Layout(plant, sensors)
-        for part in (controller, *sensors):
-            if hasattr(part, "reset"):
-                part.reset()
-        plant.initialize(start_values, tolerance=settings.tolerance)
-        trace = plant.real_vector(layout.trace_names)
-        commands = _Commands(plant, layout, plant.model_name)
-        recorder = _Recorder(layout, times, settings)
-        recorder.trace[0, 1:] = trace.read()
-        immediate = settings.delay == 0.0
-        pending = False         # a command waits for its apply instant
-        k = 0
-        for p, (t, sample, apply) in enumerate(zip(times.tolist(), is_sample.tolist(),
-                                                   is_apply.tolist())):
-            if p:
-                plant.step_to(t)
-                recorder.trace[p, 1:] = trace.read()
-            if apply and pending and not sample:
+    layout = _Layout(plant, sensors)
+    for part in (controller, *sensors):
+        if hasattr(part, "reset"):
+            part.reset()
+    plant.initialize(start_values, tolerance=settings.tolerance)
+    trace = plant.real_vector(layout.trace_names)
+    commands = _Commands(plant, layout, plant.model_name)
+    recorder = _Recorder(layout, times, settings)
+    recorder.trace[0, 1:] = trace.read()
+    immediate = settings.delay == 0.0
+    pending = False         # a command waits for its apply instant
+    k = 0
+    for p, (t, sample, apply) in enumerate(zip(times.tolist(), is_sample.tolist(),
+                                               is_apply.tolist())):
+        if p:
+            plant.step_to(t)
+            recorder.trace[p, 1:] = trace.read()
+        if apply and pending and not sample:
+            commands.apply()
+            pending = False
+        if not sample:
+            continue
+        y = recorder.measure(k, p, t, trace.values, sensors)
+        if pending:     # delay == Ts: the previous command takes effect now
+            commands.apply()
+            pending = False
+        if commands.update(t, _call_controller(controller, t, y), controller):
+            if immediate:
                 commands.apply()
-                pending = False
-            if not sample:
-                continue
-            y = recorder.measure(k, p, t, trace.values, sensors)
-            if pending:     # delay == Ts: the previous command takes effect now
-                commands.apply()
-                pending = False
-            if commands.update(t, _call_controller(controller, t, y), controller):
-                if immediate:
-                    commands.apply()
-                else:
-                    pending = True
-            recorder.commanded(k, commands.values)
-            k += 1
+            else:
+                pending = True
+        recorder.commanded(k, commands.values)
+        k += 1
     if k != settings.n_samples:  # pragma: no cover - grid construction guarantees it
         raise CosimulationError(f"internal error: {k} of {settings.n_samples} sampling "
                                 f"instants run", time=t)
