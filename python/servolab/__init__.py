@@ -45,11 +45,16 @@ _LAZY = {
     "sensors": "servolab.sensors",
     "plotting": "servolab.plotting",
     "sweep": "servolab.sim.sweep:sweep",
+    "System": "servolab.sim.system:System",
+    "cosimulate_system": "servolab.sim.system:cosimulate_system",
+    "write_ssp": "servolab.sim.ssp:write_ssp",
+    "read_ssp": "servolab.sim.ssp:read_ssp",
     "robot": "servolab.robot",
     "regression": "servolab.regression",
 }
 
 __all__ = ["__version__", "build_fmu", "build_all", "cosimulate", "CosimResult", "Plant", "sweep",
+           "System", "cosimulate_system", "write_ssp", "read_ssp",
            "analysis", "compiler", "control", "sensors", "plotting", "robot", "regression",
            "ServoLabError", "ModelError", "UnsupportedError", "StructureError", "ToolchainError",
            "ConfigurationError", "CosimulationError", "ControllerError", "FMUError",
