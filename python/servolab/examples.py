@@ -19,7 +19,8 @@ import numpy as np
 from .plotting import pyplot, save_figure
 from .sim.plant import Plant
 
-__all__ = ["KP", "KD", "KI", "TF", "plant_fmu", "position_controller", "voltage_drive_step"]
+__all__ = ["KP", "KD", "KI", "TF", "plant_fmu", "position_controller", "voltage_drive_step",
+           "SPLIT_ROBOT_CONNECTIONS", "SPLIT_ROBOT_POWER", "split_robot"]
 
 #: Position-loop gains: kp [V/rad], kd [V·s/rad], ki [V/(rad·s)], derivative filter Tf [s].
 KP, KD, KI, TF = 350.0, 1.6, 3500.0, 2e-4
@@ -129,3 +130,39 @@ def voltage_drive_step(fmu: str | os.PathLike, out_dir: str | os.PathLike, u: fl
         ax.grid(True, alpha=0.3)
     save_figure(fig, out_dir / "voltage_drive_step.png", show)
     return np.asarray(result)
+
+
+#: Connections of the split robot: two compliant drives and the arm carrying drive 2.
+SPLIT_ROBOT_CONNECTIONS = (
+    "drive1.tau -> arm.tau1", "drive2.tau -> arm.tau2", "drive2.tau_r -> arm.tau_r2",
+    "arm.q1 -> drive1.phi_load", "arm.w1 -> drive1.w_load",
+    "arm.q2 -> drive2.phi_load", "arm.w2 -> drive2.w_load", "arm.a1 -> drive2.a_support",
+)
+#: Power bonds of the split robot: the joint torque times the joint speed, both sides.
+SPLIT_ROBOT_POWER = {
+    "joint1": ("drive1.tau", "drive1.w_load", "arm.tau1", "arm.w1"),
+    "joint2": ("drive2.tau", "drive2.w_load", "arm.tau2", "arm.w2"),
+}
+
+
+def split_robot(drive: str | os.PathLike, arm: str | os.PathLike, start_values=None):
+    """The split two-axis robot: instances ``drive1``, ``drive2`` of a compliant drive FMU
+    and ``arm`` of ``SplitTwoLinkArm``, connected as ``CompliantTwoAxisRobot`` is inside.
+
+    Parameters
+    ----------
+    drive : str or pathlib.Path
+        FMU of ``CompliantVoltageDrive`` (or the averaged or PWM variant).
+    arm : str or pathlib.Path
+        FMU of ``SplitTwoLinkArm``.
+    start_values : dict of str to dict, optional
+        Per instance start values.
+
+    Returns
+    -------
+    servolab.sim.system.System
+    """
+    from .sim.system import System
+
+    return System({"drive1": drive, "drive2": drive, "arm": arm}, SPLIT_ROBOT_CONNECTIONS,
+                  start_values, SPLIT_ROBOT_POWER)
