@@ -173,6 +173,8 @@ class Recording:
     (["drive1 -> arm.tau1"], {}, "'drive1' is not 'instance.variable'"),
     (["drive1.tau -> arm.tau1"], {"macro_step": 2 * TS}, "macro_step 0.002 s is longer"),
     (["drive1.tau -> arm.tau1"], {"scheme": "newton"}, "scheme 'newton' is not one of"),
+    (["drive1.tau -> arm.tau1"], {"macro_step": TS / 2, "output_interval": TS / 10},
+     "output_interval 0.0001 s is shorter than macro_step 0.0005 s"),
 ])
 def test_bad_systems_are_refused_before_stepping(robot_fmus, connections, start, message):
     Recording.called = False

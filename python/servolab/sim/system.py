@@ -18,7 +18,8 @@ Macro steps and exchange
 ------------------------
 The instances exchange values at every multiple of the macro step ``h`` (``0 < h <=
 Ts``, computed as ``j * h``) and at every point of the master's grid (sampling, apply
-and output instants); points closer than ``1e-9·h`` are merged.  At every
+and output instants; so the output interval of a system with connections is at least
+h, by default ``max(Ts/10, h)``); points closer than ``1e-9·h`` are merged.  At every
 communication point the exchange is *consistent*: connections are evaluated in stages
 so that an output with direct feedthrough (``ModelStructure`` dependencies) is read
 only after the inputs it depends on are set.  A cycle of feedthrough dependencies
@@ -782,7 +783,9 @@ def cosimulate_system(system: System, controller: Any, stop_time: float = 0.5,
     delay : float
         Computation delay [s], ``0 <= delay <= sample_period``.
     output_interval : float, optional
-        Spacing of the trace; default ``sample_period / 10``.
+        Spacing of the trace, at least `macro_step` when the system has connections
+        (output points are communication points); default ``max(sample_period / 10,
+        macro_step)``, without connections ``sample_period / 10`` as ``cosimulate``.
     tolerance : float, optional
         Relative tolerance of every instance's integrator.
     macro_step : float, optional
@@ -830,6 +833,15 @@ def cosimulate_system(system: System, controller: Any, stop_time: float = 0.5,
     if not isinstance(system, System):
         raise ConfigurationError(f"system must be a System, got {type(system).__name__}",
                                  name="system")
+    if system.connections:
+        if output_interval is None:
+            settings = _Settings(controller, stop_time, delay,
+                                 max(settings.sample_period / 10, h), tolerance)
+        elif settings.output_interval < h * (1 - 1e-9):
+            raise ConfigurationError(
+                f"output_interval {settings.output_interval:g} s is shorter than macro_step "
+                f"{h:g} s: every output point is a communication point, so it would shorten "
+                f"the macro step", name="output_interval")
     plant = _SystemPlant(system, coupling, h)
     try:
         result = _run(plant, controller, settings, list(sensors), start_values)
