@@ -462,6 +462,12 @@ class _Bonds:
             self._index.append([self._position(q) for q in bond])
         self._index = np.array(self._index, dtype=int).reshape(-1, 4)
         self.vector = _Vector(plants, self.variables)
+        self._own = {}
+        for inst in plants:
+            own = [k for k, q in enumerate(self.variables) if q.split(".", 1)[0] == inst]
+            if own:
+                self._own[inst] = (np.array(own, dtype=int),
+                                   _Vector(plants, [self.variables[k] for k in own]))
         self.start = np.zeros(len(self.variables))
         self.energy = np.zeros((len(self.names), 2))
         self.rows = []
@@ -480,12 +486,11 @@ class _Bonds:
         """Take the bond variables at the start of a step (of one instance's, or all)."""
         if not self.names:
             return
-        values = self.vector.read()
         if instance is None:
-            self.start[:] = values
-            return
-        own = [k for k, q in enumerate(self.variables) if q.split(".", 1)[0] == instance]
-        self.start[own] = values[own]
+            self.start[:] = self.vector.read()
+        elif instance in self._own:
+            idx, vector = self._own[instance]
+            self.start[idx] = vector.read()
 
     def end(self, t1, h, end=None):
         """The step's end (the bond variables now, or `end` read before): integrate both
