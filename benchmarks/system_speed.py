@@ -10,9 +10,10 @@ and a quintic move, 1 s simulated:
    with ZOH and linear extrapolation, iterative with linear): wall time, real-time
    factor and the ratio to the monolithic run;
 3. the bare FMUs of the split robot: the three instances stepped to every multiple of
-   h with no exchange (the share of the FMUs' own integration in the split run).
+   h with no exchange and inputs at rest (a lower bound of the FMUs' own cost).
 
-Median of ``--repeat`` runs.
+Median of ``--repeat`` runs; the ratios are medians of per-repeat ratios, the split and
+monolithic runs interleaved so that both see the same machine load.
 
     python benchmarks/system_speed.py [--repeat 3] [--fmu-dir DIR]
 
@@ -84,28 +85,31 @@ def main():
     args = parser.parse_args()
     mono, drive, arm = fmus(args.fmu_dir)
     system = examples.split_robot(drive, arm)
-    t_mono = timed(lambda: servolab.cosimulate(mono, controller(False), stop_time=STOP),
-                   args.repeat)
-    print(f"monolithic CompliantTwoAxisRobot: {t_mono:.3f} s for {STOP:g} s "
-          f"({STOP / t_mono:.1f}x real time)")
+    mono_run = lambda: servolab.cosimulate(mono, controller(False), stop_time=STOP)  # noqa: E731
     t_bare = timed(lambda: bare(drive, arm), args.repeat)
-    print(f"bare split FMUs, doStep to every h = {H:g} s, no exchange: {t_bare:.3f} s "
-          f"({t_bare / t_mono:.2f}x the monolithic run)")
-    for scheme, extrapolation in SCHEMES:
-        result = {}
-
-        def run(result=result, scheme=scheme, extrapolation=extrapolation):
-            result["r"] = servolab.cosimulate_system(system, controller(True), stop_time=STOP,
-                                                     macro_step=H, scheme=scheme,
-                                                     extrapolation=extrapolation)
-
-        t = timed(run, args.repeat)
-        its = result["r"].iterations.mean()
+    results = {key: [] for key in SCHEMES}
+    t_mono, passes = [], {}
+    for _ in range(args.repeat):        # interleaved, so that both see the same machine load
+        t_mono.append(timed(mono_run, 1))
+        for scheme, extrapolation in SCHEMES:
+            t0 = time.perf_counter()
+            res = servolab.cosimulate_system(system, controller(True), stop_time=STOP,
+                                             macro_step=H, scheme=scheme,
+                                             extrapolation=extrapolation)
+            results[(scheme, extrapolation)].append((time.perf_counter() - t0, t_mono[-1]))
+            passes[(scheme, extrapolation)] = float(res.iterations.mean())
+    tm = statistics.median(t_mono)
+    print(f"monolithic CompliantTwoAxisRobot: {tm:.3f} s for {STOP:g} s "
+          f"({STOP / tm:.1f}x real time)")
+    print(f"bare split FMUs, inputs at rest, doStep to every h = {H:g} s, no exchange: "
+          f"{t_bare:.3f} s")
+    for (scheme, extrapolation), runs in results.items():
+        t = statistics.median(r[0] for r in runs)
+        ratio = statistics.median(r[0] / r[1] for r in runs)
         print(f"split {scheme:>12} / {extrapolation:<6} h = Ts/10: {t:.3f} s "
-              f"({STOP / t:.1f}x real time), {t / t_mono:.2f}x the monolithic run, "
-              f"{t / t_bare:.2f}x the bare FMUs"
-              + (f", {its:.2f} passes per macro step" if scheme == "iterative" else ""))
-
+              f"({STOP / t:.1f}x real time), {ratio:.2f}x the monolithic run"
+              + (f", {passes[(scheme, extrapolation)]:.2f} passes per macro step"
+                 if scheme == "iterative" else ""))
 
 if __name__ == "__main__":
     main()

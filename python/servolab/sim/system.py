@@ -503,13 +503,14 @@ class _Bonds:
         pa1, pb1 = self.powers(end)
         self.energy[:, 0] += 0.5 * h * (pa0 + pa1)
         self.energy[:, 1] += 0.5 * h * (pb0 + pb1)
-        self.rows.append(np.column_stack([np.full(len(self.names), t1), pa1, pb1,
-                                          self.energy]))
+        self.rows.append((t1, pa1, pb1, self.energy.copy()))
 
     def record(self):
         dtype = np.dtype([(n, np.float64) for n in ("time", "P_a", "P_b", "E_a", "E_b")])
-        rows = np.array(self.rows).reshape(-1, len(self.names), 5) if self.rows else \
-            np.zeros((0, len(self.names), 5))
+        rows = np.zeros((len(self.rows), len(self.names), 5))
+        for k, (t1, pa, pb, energy) in enumerate(self.rows):
+            rows[k, :, 0], rows[k, :, 1], rows[k, :, 2] = t1, pa, pb
+            rows[k, :, 3:] = energy
         return {name: np.ascontiguousarray(rows[:, j, :]).view(dtype).reshape(-1)
                 for j, name in enumerate(self.names)}
 
@@ -693,7 +694,10 @@ class _SystemPlant:
         else:
             held = self._extrapolated(H, 0.5)
             for inst in self.plants:
-                self._set_inputs(inst, held)
+                if held is self.v0:     # held at t0: the exchange has set them already
+                    self.bonds.read_start(inst)
+                else:
+                    self._set_inputs(inst, held)
             for plant in self.plants.values():
                 plant.step_to(t1)
             self.bonds.end(t1, H)
