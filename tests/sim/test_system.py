@@ -74,6 +74,11 @@ def test_a_system_of_one_is_bit_identical_to_cosimulate(fmu):
         n if n.startswith("enc.") else f"p.{n}" for n in ref.samples.dtype.names[1:])
     assert np.array_equal(columns(res.samples), columns(ref.samples))
     assert np.array_equal(columns(res.trace), columns(ref.trace))
+    via = run("p.", lambda pd, enc: servolab.cosimulate(
+        System({"p": drive}), pd, stop_time=0.1, sensors=[enc], delay=0.4e-3,
+        start_values={"p.R": 2.0}))                    # cosimulate takes a System too
+    assert isinstance(via, servolab.sim.system.SystemResult)
+    assert np.array_equal(columns(via.samples), columns(ref.samples))
 
 
 def test_iterative_split_robot_matches_the_monolithic_robot(robot_fmus, monolithic, tube):

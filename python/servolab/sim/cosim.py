@@ -427,11 +427,14 @@ def cosimulate(fmu, controller, stop_time=0.5, start_values=None, sensors=(), de
 
     Parameters
     ----------
-    fmu : str, pathlib.Path or Plant
+    fmu : str, pathlib.Path, Plant or System
         FMI 2.0 Co-Simulation FMU (or its extracted directory); or a
         Co-Simulation :class:`Plant` to reuse (a sweep worker's instance): it
         is reset first if it was initialized and stays open afterwards; the
-        results are the same as with a new instance.
+        results are the same as with a new instance.  A
+        :class:`~servolab.sim.system.System` is run by
+        :func:`~servolab.sim.system.cosimulate_system` with its default coupling
+        (Jacobi, ZOH, macro step = sample period).
     controller : object
         Has ``sample_period`` [s] and is callable as ``controller(t, y) ->
         {input_name: value}``; ``y`` maps every FMU output and every sensor
@@ -478,6 +481,11 @@ def cosimulate(fmu, controller, stop_time=0.5, start_values=None, sensors=(), de
     >>> res = cosimulate("fmus/VoltageDrive.fmu", pd, stop_time=0.5)  # doctest: +SKIP
     >>> res.samples["phi_l"][-1]  # doctest: +SKIP
     """
+    from .system import System, cosimulate_system  # system.py builds on this module
+
+    if isinstance(fmu, System):
+        return cosimulate_system(fmu, controller, stop_time, start_values, sensors, delay,
+                                 output_interval, tolerance=tolerance)
     settings = _Settings(controller, stop_time, delay, output_interval, tolerance)
     sensors = list(sensors)
     with _plant_for(fmu) as plant:
