@@ -24,6 +24,7 @@ from .flatmodel import (
     Variable,
     WhenAssignment,
 )
+from .limits import check_sources, run_deep
 
 __all__ = ["load_flat_model", "library_path", "RUMOCA_VERSION"]
 
@@ -521,7 +522,7 @@ def _parse_rumoca_message(text):
 def _line_of(path, pattern):
     """SourceLocation of the first line of `path` matching the regex `pattern`, else None."""
     try:
-        for number, line in enumerate(Path(path).read_text().splitlines(), 1):
+        for number, line in enumerate(Path(path).read_text(errors="replace").splitlines(), 1):
             if re.search(pattern, line):
                 return SourceLocation(str(path), number, library_path(path))
     except OSError:
@@ -630,8 +631,11 @@ def _compile(path, model):
 def load_flat_model(path, model):
     """Compile the Modelica model `model` from `path` to a :class:`FlatModel`.
 
-    Long because it is one pass over rumoca's DAE (variables, their attributes,
-    equations, when-clauses, asserts) whose parts share the translator's state.
+    Every ``.mo`` file rumoca will read is checked first
+    (:func:`servolab.compiler.limits.check_sources`: UTF-8, expression
+    nesting), then rumoca and the translation run in a thread with a stack
+    and recursion limit sized for the nesting allowed
+    (:func:`servolab.compiler.limits.run_deep`).
 
     Parameters
     ----------
@@ -649,7 +653,8 @@ def load_flat_model(path, model):
     ------
     ModelError
         For syntax errors, unknown classes and unbalanced models, with
-        ``file:line`` where rumoca gives one.
+        ``file:line`` where rumoca gives one; for a source file that is not
+        UTF-8 or nests expressions beyond the limits, before rumoca reads it.
     UnsupportedError
         For constructs outside the supported subset.
     """
@@ -658,8 +663,17 @@ def load_flat_model(path, model):
         path = path / "package.mo"
     if not path.exists():
         raise ModelError(f"no such file: {path}")
-    compiled = _compile(path, model)
-    data = compiled.to_dict("dae")
+    check_sources(path)
+    return run_deep(_load_flat_model, path, model)
+
+
+def _load_flat_model(path, model):
+    """load_flat_model after the checks.
+
+    Long because it is one pass over rumoca's DAE (variables, their attributes,
+    equations, when-clauses, asserts) whose parts share the translator's state.
+    """
+    data = _compile(path, model).to_dict("dae")     # rumoca's Model is freed here, in this thread
     storage = data["storage"]
     sources = _Sources(data.get("source_map", {}))
     flat = FlatModel(name=model)

@@ -22,6 +22,7 @@ from .. import __version__
 from ..errors import ConfigurationError, ModelError, ToolchainError
 from .codegen import generate_config_h, generate_model_c
 from .frontend import RUMOCA_VERSION, load_flat_model
+from .limits import run_deep
 from .model_description import model_description_xml
 from .pipeline import compile_flat_model
 
@@ -246,6 +247,14 @@ def _write_zip(target, entries):
         raise
 
 
+def _compile_model(path, model, identifier):
+    # in one deep-stack thread: the pipeline and codegen recurse on expressions too (sympy)
+    flat = load_flat_model(path, model)
+    compiled = compile_flat_model(flat, identifier)
+    files, guid = generate_sources(compiled)
+    return compiled, files, guid
+
+
 def build_fmu(path, model, out_dir, *, stamp=None):
     """Build the FMU of a Modelica model.
 
@@ -287,9 +296,7 @@ def build_fmu(path, model, out_dir, *, stamp=None):
     check_out_dir(out_dir)
     if stamp is None:
         stamp = inputs_digest(path, model)
-    flat = load_flat_model(path, model)
-    compiled = compile_flat_model(flat, identifier)
-    files, guid = generate_sources(compiled)
+    compiled, files, guid = run_deep(_compile_model, path, model, identifier)
     c_files = sorted(n for n in files if n.endswith(".c"))
     xml = model_description_xml(compiled, guid, c_files,
                                 f"servolab {__version__} (rumoca {RUMOCA_VERSION})")
