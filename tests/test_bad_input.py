@@ -5,6 +5,8 @@ stderr and no traceback.  From the API: a :class:`servolab.ServoLabError`
 subclass (the argument errors are also ``ValueError``\\ s).
 """
 
+import os
+import re
 import subprocess
 import sys
 import tempfile
@@ -14,11 +16,14 @@ from pathlib import Path
 import pytest
 
 import servolab
-from servolab.errors import ConfigurationError, ControllerError, ModelError
+from servolab.analysis import linearize
+from servolab.compiler.limits import MAX_DEPTH, MAX_NESTING, check_sources, rumoca_sources
+from servolab.errors import AnalysisError, ConfigurationError, ControllerError, ModelError
 from servolab.sensors import QuadratureEncoder
 from servolab.sim.cosim import MAX_TRACE_POINTS
 
 MODELS = Path(__file__).resolve().parent / "models"
+LIBRARY = Path(__file__).resolve().parents[1] / "modelica" / "ServoLab"
 
 PACKAGE = """\
 package P
@@ -195,3 +200,170 @@ def test_integer_command_beyond_32_bits(fmu):
         servolab.cosimulate(fmu("ServoLab.Plants.GateDrive"), Huge(), stop_time=2e-3)
     assert info.value.name == "gates" and "4294967297" in str(info.value)
     assert "32-bit" in str(info.value)
+
+
+# item 3: deep nesting is refused before rumoca reads the file (it segfaulted there)
+
+def _nested_model(path, expression, name="N"):
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(f"model {name}\n  Real x(start = 1);\nequation\n  der(x) =\n    -{expression};\nend {name};\n")
+    return path
+
+
+def _nest(opening, levels, inner="x"):
+    return opening * levels + inner + ")" * (opening.count("(") * levels)
+
+
+def test_nesting_at_the_limit_builds_and_beyond_is_one_line(tmp_path):
+    assert MAX_NESTING == 200 and MAX_DEPTH == 1000        # the limits the README documents
+    # der( is one level closed before: the expression itself may nest 200 deep
+    at_limit = _nested_model(tmp_path / "ok" / "N.mo", _nest("abs(", 200))
+    proc = run_cli("build", str(at_limit), "--model", "N", "--out", str(tmp_path / "out"))
+    assert proc.returncode == 0, proc.stderr
+    assert (tmp_path / "out" / "N.fmu").is_file()
+    beyond = _nested_model(tmp_path / "bad" / "N.mo", _nest("abs(", 201))
+    message = one_line_error(run_cli("build", str(beyond), "--model", "N", "--out", str(tmp_path)))
+    assert message == f"servolab: error: {beyond}:5: expression nested deeper than 200 levels"
+
+
+def test_long_operator_chains_at_the_limit_build_and_beyond_are_one_line(tmp_path):
+    # -x+x+...: 1000 operators (the unary minus counts) is the limit
+    at_limit = _nested_model(tmp_path / "ok" / "N.mo", "+".join(["x"] * 1000))
+    proc = run_cli("build", str(at_limit), "--model", "N", "--out", str(tmp_path / "out"))
+    assert proc.returncode == 0, proc.stderr
+    beyond = _nested_model(tmp_path / "bad" / "N.mo", "+".join(["x"] * 1001))
+    message = one_line_error(run_cli("build", str(beyond), "--model", "N", "--out", str(tmp_path)))
+    assert message == (f"servolab: error: {beyond}:5: expression nested deeper than 1000 levels "
+                       f"(operators and parentheses)")
+
+
+@pytest.mark.parametrize("opening,levels", [("(1*(", 500), ("(1*(", 2500), ("abs(", 5000),
+                                            ("(", 20000)])
+def test_the_crashing_probes_are_one_line_errors(tmp_path, opening, levels):
+    """500 (1*(...)) gave a RecursionError traceback, 2500-5000 a segfault in rumoca."""
+    path = _nested_model(tmp_path / "N.mo", _nest(opening, levels))
+    message = one_line_error(run_cli("build", str(path), "--model", "N", "--out", str(tmp_path)))
+    assert message.endswith(f"{path}:5: expression nested deeper than 200 levels")
+
+
+def test_nesting_is_counted_outside_comments_and_strings_only(tmp_path):
+    text = ("model N \"((((\" // " + "(" * 300 + "\n  /* " + "{" * 300 + " */\n"
+            "  Real x(start = 1) \"" + "[" * 300 + " \\\" " + "(" * 300 + "\";\n"
+            "equation\n  der(x) = -(1.5e-3 + x*(2 - x));\nend N;\n")
+    (tmp_path / "N.mo").write_text(text)
+    check_sources(tmp_path / "N.mo")                    # no error
+    (tmp_path / "N.mo").write_text(text.replace("der(x) = -(", "der(x) = -" + "(" * 200))
+    with pytest.raises(ModelError, match=r"N\.mo:5: expression nested deeper than 200 levels"):
+        check_sources(tmp_path / "N.mo")
+
+
+def test_the_library_is_within_the_limits():
+    check_sources(LIBRARY)
+
+
+# item 4: non-UTF-8 sources name the file, the line and the byte
+
+LATIN1 = b"model S\n  Real y;\nequation\n  y = 1; // caf\xe9\nend S;\n"
+
+
+def test_non_utf8_model_file(tmp_path):
+    bad = tmp_path / "S.mo"
+    bad.write_bytes(LATIN1)
+    message = one_line_error(run_cli("build", str(bad), "--model", "S", "--out", str(tmp_path)))
+    offset = LATIN1.index(b"\xe9")
+    assert f"{bad}:4: not UTF-8 (byte 0xe9 at offset {offset})" in message
+    assert "rumoca reads every .mo file of the folder" in message
+
+
+def test_non_utf8_sibling_breaks_an_unrelated_build_and_says_which_file(tmp_path):
+    good = _nested_model(tmp_path / "N.mo", "x")
+    (tmp_path / "S.mo").write_bytes(LATIN1)
+    message = one_line_error(run_cli("build", str(good), "--model", "N", "--out", str(tmp_path)))
+    assert f"{tmp_path / 'S.mo'}:4: not UTF-8" in message
+    # a folder that is not a package inside the library folder is not read by rumoca
+    (tmp_path / "S.mo").unlink()
+    (tmp_path / "notes").mkdir()
+    (tmp_path / "notes" / "S.mo").write_bytes(LATIN1)
+    assert run_cli("build", str(good), "--model", "N", "--out", str(tmp_path)).returncode == 0
+
+
+def test_non_utf8_file_in_a_subpackage(tmp_path):
+    root = tmp_path / "P"
+    (root / "Sub").mkdir(parents=True)
+    (root / "package.mo").write_text("package P\nend P;\n")
+    (root / "A.mo").write_text("within P;\nmodel A\n  Real x(start = 1);\nequation\n  der(x) = -x;\nend A;\n")
+    (root / "Sub" / "package.mo").write_text("within P;\npackage Sub\nend Sub;\n")
+    (root / "Sub" / "S.mo").write_bytes(b"within P.Sub;\n" + LATIN1)
+    assert rumoca_sources(root / "A.mo") == sorted([root / "A.mo", root / "package.mo",
+                                                    root / "Sub" / "package.mo", root / "Sub" / "S.mo"])
+    message = one_line_error(run_cli("build", str(root), "--model", "P.A", "--out", str(tmp_path)))
+    assert f"{root / 'Sub' / 'S.mo'}:5: not UTF-8" in message
+
+
+# item 9: temporary directories
+
+POOL_SCRIPT = """
+import multiprocessing, sys, tempfile
+from pathlib import Path
+from servolab import Plant
+
+def extract(path):
+    with Plant(path) as plant:
+        plant.initialize({})
+    return sorted(str(p) for p in Path(tempfile.gettempdir()).glob("servolab_fmu_*"))
+
+if __name__ == "__main__":
+    for method in ("spawn", "fork"):
+        with multiprocessing.get_context(method).Pool(1) as pool:   # exit: terminate()
+            seen = pool.apply(extract, (sys.argv[1],))
+        print(method, len(seen))
+"""
+
+
+def test_terminated_pool_workers_leave_no_extraction(fmu, tmp_path):
+    """Pool.terminate (the with-statement's exit) kills workers before their clean-up:
+    their directories are removed by the next extraction or exit of a servolab process."""
+    tmp = tmp_path / "tmp"
+    tmp.mkdir()
+    script = tmp_path / "pool_script.py"      # a file: spawned workers import its functions
+    script.write_text(POOL_SCRIPT)
+    proc = subprocess.run([sys.executable, str(script), str(fmu("ServoLab.Plants.VoltageDrive"))],
+                          capture_output=True, text=True, timeout=120, env={**os.environ, "TMPDIR": str(tmp)},
+                          cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.split() == ["spawn", "1", "fork", "1"]     # each worker extracted one
+    assert sorted(p.name for p in tmp.iterdir()) == []
+
+
+def _rewrite_fmu(source, target, edit):
+    with zipfile.ZipFile(source) as zin, zipfile.ZipFile(target, "w") as zout:
+        for info in zin.infolist():
+            zout.writestr(info, edit(info.filename, zin.read(info.filename)))
+    return target
+
+
+def _no_model_exchange(name, data):
+    if name != "modelDescription.xml":
+        return data
+    return re.sub(rb"<ModelExchange .*?</ModelExchange>", b"", data, flags=re.S)
+
+
+def _truncated_binary(name, data):
+    return data[:100] if name.startswith("binaries/") else data
+
+
+def _other_guid(name, data):
+    return re.sub(rb'guid="\{[0-9a-f]', b'guid="{x', data) if name == "modelDescription.xml" else data
+
+
+@pytest.mark.parametrize("edit,message", [(_no_model_exchange, "has no ModelExchange interface"),
+                                          (_truncated_binary, "cannot load the binary"),
+                                          (_other_guid, "fmi2Instantiate")])
+def test_linearize_on_a_rejected_fmu_leaves_no_directory(fmu, tmp_path, monkeypatch, edit, message):
+    tmp = tmp_path / "tmp"
+    tmp.mkdir()
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp))
+    bad = _rewrite_fmu(fmu("ServoLab.Plants.VoltageDrive"), tmp_path / "bad.fmu", edit)
+    with pytest.raises(AnalysisError, match=message):
+        linearize(bad, ["u"], ["w_l"])
+    assert list(tmp.iterdir()) == []

@@ -164,6 +164,8 @@ def _check_nesting(file, text):
             line += m.group().count("\n")
             continue
         top = stack[-1]
+        if top.line is None:        # a segment's line is that of its first token
+            top.line = line
         if kind == "word":
             word = m.group()
             kind = ("operator" if word in _WORD_OPERATORS
@@ -179,7 +181,7 @@ def _check_nesting(file, text):
             top.ops += 1
         elif kind == "separator":
             _end_top_segment(file, stack)
-            stack[-1].line = line
+            stack[-1].line = None
     while len(stack) > 1:       # unbalanced: rumoca reports it, but first bound what is open
         depth = stack.pop().end_segment() + 1
         stack[-1].child = max(stack[-1].child, depth)
@@ -189,7 +191,7 @@ def _check_nesting(file, text):
 def _end_top_segment(file, stack):
     level = stack[-1]
     depth = level.ops + level.child
-    if len(stack) == 1 and depth > MAX_DEPTH:
+    if len(stack) == 1 and depth > MAX_DEPTH:       # line is set: depth > 0 needs a token
         _too_deep(file, level.line, f"nested deeper than {MAX_DEPTH} levels (operators and parentheses)")
     level.end_segment()
 

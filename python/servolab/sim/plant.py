@@ -4,7 +4,10 @@ A :class:`Plant` is one instance of an FMI 2.0 FMU, Co-Simulation or Model
 Exchange.  It
 
 * extracts the FMU once per process (cached by the file's content, removed at
-  exit, also in pool workers, and at once when extraction fails);
+  exit, also in pool workers, and at once when extraction or opening fails;
+  the directories of processes that ended without cleaning up, such as
+  terminated pool workers, are removed by the next servolab process that
+  extracts or exits);
 * instantiates it with logger callbacks that collect the FMU's messages
   (the last :data:`LOG_LINES`), so every failing FMI call becomes an
   :class:`~servolab.errors.FMUError` that names the function, the time and
@@ -30,6 +33,7 @@ from __future__ import annotations
 
 import atexit
 import ctypes
+import glob
 import hashlib
 import itertools
 import math
@@ -102,42 +106,109 @@ class VariableInfo:
 # ---- extraction, once per process ------------------------------------------------------
 
 class _Extracted:
-    """FMUs extracted by this process, keyed by the SHA-256 of the file."""
+    """FMUs extracted by this process, keyed by the SHA-256 of the file.
+
+    Each directory holds a lock file (``.servolab-lock``) that the extracting
+    process keeps locked (``flock``) while it lives: a process that ends
+    without its clean-up running (a pool worker killed by ``Pool.terminate``,
+    ``kill -9``) leaves an unlocked directory, which the next extraction or
+    clean-up of any servolab process removes.
+    """
 
     def __init__(self):
         self._dirs = {}         # digest -> (model description, directory)
         self._owned = []        # (pid, directory) created here, removed at exit
+        self._locks = {}        # directory -> file descriptor holding its lock
 
     def get(self, fmu):
+        """(model description, directory, True if extracted by this call)."""
         import fmpy
 
         path = Path(fmu)
         if not path.exists():
             raise ConfigurationError(f"FMU {str(path)!r} not found", name=str(path))
         if path.is_dir():
-            return _read_model_description(path), str(path)
+            return _read_model_description(path), str(path), False
         digest = hashlib.sha256(path.read_bytes()).hexdigest()
-        if digest not in self._dirs:
-            md = _read_model_description(path)
-            unzip = tempfile.mkdtemp(prefix="servolab_fmu_")
-            try:
-                fmpy.extract(str(path), unzip)
-            except Exception as exc:
-                shutil.rmtree(unzip, ignore_errors=True)
-                raise ConfigurationError(f"cannot extract {str(path)!r}: {exc}",
-                                         name=str(path)) from exc
-            self._owned.append((os.getpid(), unzip))
-            self._dirs[digest] = (md, unzip)
-        return self._dirs[digest]
+        if digest in self._dirs:
+            return (*self._dirs[digest], False)
+        md = _read_model_description(path)
+        _reap_orphans()
+        unzip = tempfile.mkdtemp(prefix=_PREFIX)
+        try:
+            self._locks[unzip] = _lock(unzip)
+            fmpy.extract(str(path), unzip)
+        except Exception as exc:
+            self._remove(unzip)
+            raise ConfigurationError(f"cannot extract {str(path)!r}: {exc}",
+                                     name=str(path)) from exc
+        self._owned.append((os.getpid(), unzip))
+        self._dirs[digest] = (md, unzip)
+        return md, unzip, True
+
+    def release(self, unzip):
+        """Remove an extraction of this process at once (its FMU could not be opened)."""
+        self._dirs = {k: v for k, v in self._dirs.items() if v[1] != unzip}
+        self._owned = [(o, d) for o, d in self._owned if d != unzip]
+        self._remove(unzip)
+
+    def _remove(self, unzip):
+        shutil.rmtree(unzip, ignore_errors=True)
+        fd = self._locks.pop(unzip, None)
+        if fd is not None:
+            os.close(fd)
 
     def cleanup(self):
-        """Remove the directories this process extracted (not a parent's, after fork)."""
+        """Remove the directories this process extracted (not a parent's, after fork),
+        and those of servolab processes that ended without cleaning up."""
         pid = os.getpid()
         for owner, unzip in self._owned:
             if owner == pid:
-                shutil.rmtree(unzip, ignore_errors=True)
+                self._remove(unzip)
         self._owned = [(o, d) for o, d in self._owned if o != pid]
         self._dirs = {k: v for k, v in self._dirs.items() if os.path.isdir(v[1])}
+        _reap_orphans()
+
+
+_PREFIX = "servolab_fmu_"
+_LOCK_NAME = ".servolab-lock"
+
+
+def _lock(unzip):
+    """A descriptor holding the lock of the extraction directory `unzip` (None without flock).
+
+    The lock file is locked under a temporary name and then renamed, so that
+    no other process ever sees it unlocked while this one lives.
+    """
+    try:
+        import fcntl
+    except ImportError:     # Windows: no reaping of orphans
+        return None
+    tmp = os.path.join(unzip, _LOCK_NAME + ".new")
+    fd = os.open(tmp, os.O_CREAT | os.O_EXCL | os.O_RDWR, 0o600)
+    fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    os.replace(tmp, os.path.join(unzip, _LOCK_NAME))
+    return fd
+
+
+def _reap_orphans():
+    """Remove extraction directories whose owner has ended (their lock is free)."""
+    try:
+        import fcntl
+    except ImportError:
+        return
+    for unzip in glob.glob(os.path.join(tempfile.gettempdir(), _PREFIX + "*")):
+        try:
+            fd = os.open(os.path.join(unzip, _LOCK_NAME), os.O_RDWR)
+        except OSError:         # no lock (yet, or an older servolab's): not ours to judge
+            continue
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:         # locked: its process lives (a forked child shares the lock)
+            os.close(fd)
+            continue
+        shutil.rmtree(unzip, ignore_errors=True)
+        os.close(fd)
 
 
 def _read_model_description(path):
@@ -357,13 +428,21 @@ class Plant:
 
     def __init__(self, fmu: str | os.PathLike, interface: str = "CoSimulation",
                  instance_name: str | None = None):
-        from fmpy.fmi2 import FMU2Model, FMU2Slave
-
         if interface not in ("CoSimulation", "ModelExchange"):
             raise ConfigurationError(f"interface must be 'CoSimulation' or 'ModelExchange', "
                                      f"got {interface!r}", name="interface")
         self.path = Path(fmu)
-        md, unzip = _EXTRACTED.get(fmu)
+        md, unzip, extracted = _EXTRACTED.get(fmu)
+        try:
+            self._open(md, unzip, interface, instance_name)
+        except BaseException:
+            if extracted:       # nothing else uses it: do not keep it until exit
+                _EXTRACTED.release(unzip)
+            raise
+
+    def _open(self, md, unzip, interface, instance_name):
+        from fmpy.fmi2 import FMU2Model, FMU2Slave
+
         side = md.coSimulation if interface == "CoSimulation" else md.modelExchange
         if side is None:
             raise ConfigurationError(f"{str(self.path)!r} has no {interface} interface",
@@ -378,8 +457,14 @@ class Plant:
         self._logger = _Logger()
         self.log = self._logger.messages
         cls = FMU2Slave if interface == "CoSimulation" else FMU2Model
-        self._fmu = cls(guid=md.guid, unzipDirectory=unzip, modelIdentifier=side.modelIdentifier,
-                        instanceName=instance_name or f"servolab_{os.getpid()}")
+        cwd = os.getcwd()
+        try:
+            self._fmu = cls(guid=md.guid, unzipDirectory=unzip, modelIdentifier=side.modelIdentifier,
+                            instanceName=instance_name or f"servolab_{os.getpid()}")
+        except Exception as exc:    # fmpy: OSError or a bare Exception for a missing or bad binary
+            os.chdir(cwd)           # fmpy loads from the binaries folder and stays there on failure
+            raise ConfigurationError(f"cannot load the binary of {str(self.path)!r}: {exc}",
+                                     name=str(self.path)) from exc
         self._instantiated = self._initialized = False
         self._call("instantiation", self._fmu.instantiate, callbacks=self._logger.callbacks)
         self._instantiated = True
