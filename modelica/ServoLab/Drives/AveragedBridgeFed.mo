@@ -13,7 +13,7 @@ model AveragedBridgeFed "Joint drive fed through a duty-averaged H-bridge: geare
   parameter SI.Voltage Vknee(final min=0) = 0 "Forward voltage of the free-wheeling diodes (no effect on the average)";
   parameter SI.Current i_smooth=1e-3 "Current below which the dead-time error fades out linearly (avoids chattering at i = 0)";
 
-  input Real m(start=0) "Signed duty: mean armature voltage / Vdc, in [-1, 1]";
+  input Real m(start=0, unit="1") "Signed duty: mean armature voltage / Vdc, in [-1, 1]";
 
   output SI.Voltage v_arm = motor.v "Armature terminal voltage (period average)";
   output SI.Current i_dc = v_mean*i/Vdc "Supply current (period average, lossless bridge)";

@@ -12,7 +12,7 @@ model PWMBridgeFed "Joint drive fed through a switch-level PWM H-bridge with fre
   parameter SI.Conductance Goff(final min=0) = 1e-6 "Off-conductance of the switches and diodes";
   parameter SI.Voltage Vknee(final min=0) = 0 "Forward voltage of the free-wheeling diodes";
 
-  input Real m(start=0) "Signed duty: mean armature voltage / Vdc, in [-1, 1]";
+  input Real m(start=0, unit="1") "Signed duty: mean armature voltage / Vdc, in [-1, 1]";
 
   output SI.Voltage v_arm = motor.v "Armature terminal voltage";
   output SI.Current i_dc = supply.i_out "Current drawn from the supply";

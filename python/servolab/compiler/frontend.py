@@ -507,6 +507,17 @@ def _experiment_annotation(texts, model_name):
     return {}
 
 
+def _class_description(texts, model_name):
+    """The description string of the class `model_name` (rumoca's DAE does not carry it)."""
+    short = model_name.rsplit(".", 1)[-1]
+    pattern = re.compile(r"\b(?:model|block|class)\s+" + re.escape(short) + r'\s*"((?:\\.|[^"\\])*)"')
+    for _, text in texts:
+        m = pattern.search(text)
+        if m:
+            return m.group(1).replace('\\"', '"')
+    return ""
+
+
 def _parse_rumoca_message(text):
     """(message, SourceLocation or None) from a rumoca error or diagnostic text."""
     m = re.search(r"([^\s\[\]]+\.mo):(\d+)(?::\d+)?", text)
@@ -678,6 +689,7 @@ def _load_flat_model(path, model):
     sources = _Sources(data.get("source_map", {}))
     flat = FlatModel(name=model)
     flat.experiment = _experiment_annotation(sources.texts(), model)
+    flat.description = _class_description(sources.texts(), model)
     flat.source_files = sorted({p for p, _ in sources.texts()})
     tr = _Translator(storage, sources, flat)
     value_types = storage["value_types"]

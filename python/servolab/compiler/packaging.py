@@ -27,7 +27,7 @@ from .model_description import model_description_xml
 from .pipeline import compile_flat_model
 
 __all__ = ["build_fmu", "check_out_dir", "inputs_digest", "generate_sources", "RUNTIME_DIR",
-           "model_identifier", "platform_folder"]
+           "model_identifier", "platform_folder", "library_version"]
 
 #: The fixed C runtime shipped inside the servolab package.
 RUNTIME_DIR = Path(__file__).with_name("runtime")
@@ -252,7 +252,37 @@ def _compile_model(path, model, identifier):
     flat = load_flat_model(path, model)
     compiled = compile_flat_model(flat, identifier)
     files, guid = generate_sources(compiled)
-    return compiled, files, guid
+    nominals = {v.name: v.nominal for v in flat.variables if v.nominal is not None}
+    return compiled, files, guid, nominals
+
+
+def library_version(path, model):
+    """The ``version`` annotation of the library `model` belongs to (the FMU's ``version``).
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        The ``.mo`` file or package directory the model is built from.
+    model : str
+        Qualified model name; its first part must be the outermost package.
+
+    Returns
+    -------
+    str or None
+        E.g. ``"0.1.0"`` for ``ServoLab.*``; None outside a package or without the annotation.
+    """
+    path = Path(path)
+    folder = path if path.is_dir() else path.parent
+    if not (folder / "package.mo").is_file():
+        return None
+    while (folder.parent / "package.mo").is_file() and folder.parent != folder:
+        folder = folder.parent
+    text = (folder / "package.mo").read_text(errors="replace")
+    top = model.split(".", 1)[0]
+    if not re.search(rf"\bpackage\s+{re.escape(top)}\b", text):
+        return None
+    found = re.search(r"\bversion\s*=\s*\"([^\"]*)\"", text)
+    return found.group(1) if found else None
 
 
 def build_fmu(path, model, out_dir, *, stamp=None):
@@ -296,10 +326,11 @@ def build_fmu(path, model, out_dir, *, stamp=None):
     check_out_dir(out_dir)
     if stamp is None:
         stamp = inputs_digest(path, model)
-    compiled, files, guid = run_deep(_compile_model, path, model, identifier)
+    compiled, files, guid, nominals = run_deep(_compile_model, path, model, identifier)
     c_files = sorted(n for n in files if n.endswith(".c"))
     xml = model_description_xml(compiled, guid, c_files,
-                                f"servolab {__version__} (rumoca {RUMOCA_VERSION})")
+                                f"servolab {__version__} (rumoca {RUMOCA_VERSION})",
+                                version=library_version(path, model), nominals=nominals)
     folder, ext = platform_folder()
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
