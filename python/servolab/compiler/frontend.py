@@ -24,6 +24,7 @@ from .flatmodel import (
     Variable,
     WhenAssignment,
 )
+from .limits import check_sources, run_deep
 
 __all__ = ["load_flat_model", "library_path", "RUMOCA_VERSION"]
 
@@ -506,6 +507,17 @@ def _experiment_annotation(texts, model_name):
     return {}
 
 
+def _class_description(texts, model_name):
+    """The description string of the class `model_name` (rumoca's DAE does not carry it)."""
+    short = model_name.rsplit(".", 1)[-1]
+    pattern = re.compile(r"\b(?:model|block|class)\s+" + re.escape(short) + r'\s*"((?:\\.|[^"\\])*)"')
+    for _, text in texts:
+        m = pattern.search(text)
+        if m:
+            return m.group(1).replace('\\"', '"')
+    return ""
+
+
 def _parse_rumoca_message(text):
     """(message, SourceLocation or None) from a rumoca error or diagnostic text."""
     m = re.search(r"([^\s\[\]]+\.mo):(\d+)(?::\d+)?", text)
@@ -521,7 +533,7 @@ def _parse_rumoca_message(text):
 def _line_of(path, pattern):
     """SourceLocation of the first line of `path` matching the regex `pattern`, else None."""
     try:
-        for number, line in enumerate(Path(path).read_text().splitlines(), 1):
+        for number, line in enumerate(Path(path).read_text(errors="replace").splitlines(), 1):
             if re.search(pattern, line):
                 return SourceLocation(str(path), number, library_path(path))
     except OSError:
@@ -630,8 +642,11 @@ def _compile(path, model):
 def load_flat_model(path, model):
     """Compile the Modelica model `model` from `path` to a :class:`FlatModel`.
 
-    Long because it is one pass over rumoca's DAE (variables, their attributes,
-    equations, when-clauses, asserts) whose parts share the translator's state.
+    Every ``.mo`` file rumoca will read is checked first
+    (:func:`servolab.compiler.limits.check_sources`: UTF-8, expression
+    nesting), then rumoca and the translation run in a thread with a stack
+    and recursion limit sized for the nesting allowed
+    (:func:`servolab.compiler.limits.run_deep`).
 
     Parameters
     ----------
@@ -649,7 +664,8 @@ def load_flat_model(path, model):
     ------
     ModelError
         For syntax errors, unknown classes and unbalanced models, with
-        ``file:line`` where rumoca gives one.
+        ``file:line`` where rumoca gives one; for a source file that is not
+        UTF-8 or nests expressions beyond the limits, before rumoca reads it.
     UnsupportedError
         For constructs outside the supported subset.
     """
@@ -658,12 +674,22 @@ def load_flat_model(path, model):
         path = path / "package.mo"
     if not path.exists():
         raise ModelError(f"no such file: {path}")
-    compiled = _compile(path, model)
-    data = compiled.to_dict("dae")
+    check_sources(path)
+    return run_deep(_load_flat_model, path, model)
+
+
+def _load_flat_model(path, model):
+    """load_flat_model after the checks.
+
+    Long because it is one pass over rumoca's DAE (variables, their attributes,
+    equations, when-clauses, asserts) whose parts share the translator's state.
+    """
+    data = _compile(path, model).to_dict("dae")     # rumoca's Model is freed here, in this thread
     storage = data["storage"]
     sources = _Sources(data.get("source_map", {}))
     flat = FlatModel(name=model)
     flat.experiment = _experiment_annotation(sources.texts(), model)
+    flat.description = _class_description(sources.texts(), model)
     flat.source_files = sorted({p for p, _ in sources.texts()})
     tr = _Translator(storage, sources, flat)
     value_types = storage["value_types"]
