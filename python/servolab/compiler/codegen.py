@@ -522,8 +522,8 @@ def affine_between_events(model):
         for pw in expr.atoms(sympy.Piecewise):
             if any(not (cond.free_symbols <= held) for _, cond in pw.args if cond is not sympy.true):
                 return False
-        varying = [s for s in expr.free_symbols if s not in held]
-        return all(not (sympy.diff(expr, v).free_symbols - held) for v in varying)
+        varying = expr.free_symbols - held
+        return _affine_term(expr, varying, held)
 
     for step in list(model.steps) + list(model.alias_steps):
         if isinstance(step, Assignment):
@@ -537,6 +537,23 @@ def affine_between_events(model):
         if not all(affine(e) for e in exprs):
             return False
     return True
+
+
+def _affine_term(expr, varying, held):
+    """Whether `expr` is affine in `varying` with `held` coefficients: by its structure (sums,
+    products with one varying factor, branches), by differentiation where that does not decide."""
+    inside = expr.free_symbols & varying
+    if not inside or expr in varying:
+        return True
+    if isinstance(expr, sympy.Add):
+        return all(_affine_term(term, varying, held) for term in expr.args)
+    if isinstance(expr, sympy.Mul):
+        factors = [f for f in expr.args if f.free_symbols & varying]
+        if len(factors) == 1 and all(f.free_symbols <= held for f in expr.args if f is not factors[0]):
+            return _affine_term(factors[0], varying, held)
+    if isinstance(expr, sympy.Piecewise) and all(c.free_symbols <= held for _, c in expr.args):
+        return all(_affine_term(e, varying, held) for e, _ in expr.args)
+    return all(not (sympy.diff(expr, v).free_symbols - held) for v in inside)
 
 
 def mode_symbols(model):

@@ -20,7 +20,7 @@ from pathlib import Path
 
 from .. import __version__
 from ..errors import ConfigurationError, ModelError, ToolchainError
-from .codegen import generate_config_h, generate_model_c
+from .codegen import c_string, generate_config_h, generate_model_c
 from .frontend import RUMOCA_VERSION, load_flat_model
 from .limits import run_deep
 from .model_description import model_description_xml
@@ -169,13 +169,15 @@ def generate_sources(model):
     files["fmi2Functions.h"] = _with_function_prefix(files["fmi2Functions.h"])
     files["model.c"] = generate_model_c(model)
     # config.h is hashed too, with a placeholder where the GUID goes
-    files["config.h"] = generate_config_h(model, "{GUID}")
+    placeholder = "{GUID}"
+    files["config.h"] = generate_config_h(model, placeholder)
     digest = hashlib.sha256()
     for name in sorted(files):
         digest.update(name.encode() + b"\0" + files[name].encode() + b"\0")
     h = digest.hexdigest()
     guid = f"{{{h[0:8]}-{h[8:12]}-{h[12:16]}-{h[16:20]}-{h[20:32]}}}"
-    files["config.h"] = generate_config_h(model, guid)
+    # the GUID in place of its placeholder (generating config.h again costs its analyses twice)
+    files["config.h"] = files["config.h"].replace(c_string(placeholder), c_string(guid), 1)
     return files, guid
 
 
