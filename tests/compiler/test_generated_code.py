@@ -129,7 +129,8 @@ def test_every_assignment_names_its_variable(built):
 def test_hostile_names_stay_in_comments_and_strings(built, tmp_path):
     fmu, files = built("Nasty", NASTY)
     model_c = files["sources/model.c"].decode()
-    # compiles cleanly even with warnings about nested comments and trigraphs as errors
+    # compiles cleanly (the translation unit fmu.c includes model.c) even with warnings about
+    # nested comments and trigraphs as errors
     src = tmp_path / "src"
     src.mkdir()
     for name, data in files.items():
@@ -137,7 +138,7 @@ def test_hostile_names_stay_in_comments_and_strings(built, tmp_path):
             (src / Path(name).name).write_bytes(data)
     cc = shutil.which("cc") or shutil.which("gcc")
     proc = subprocess.run([cc, "-std=c99", "-Wall", "-Wextra", "-Wcomment", "-Wtrigraphs", "-Werror", "-fsyntax-only",
-                           "model.c"], cwd=src, capture_output=True, text=True)
+                           "fmu.c"], cwd=src, capture_output=True, text=True)
     assert proc.returncode == 0, proc.stderr
     assert "'x* / evil / *'" in model_c
     md = fmpy.read_model_description(str(fmu))
@@ -387,8 +388,7 @@ def test_library_exports_only_the_fmi_api(built, tmp_path):
         if name.startswith("sources/"):
             (src / Path(name).name).write_bytes(data)
     cc = shutil.which("cc") or shutil.which("gcc")
-    c_files = sorted(p.name for p in src.glob("*.c"))
-    subprocess.run([cc, "-std=c99", "-O1", "-fPIC", "-shared", "-I.", *c_files, "-o", "plain.so", "-lm"],
+    subprocess.run([cc, "-std=c99", "-O1", "-fPIC", "-shared", "-I.", "fmu.c", "-o", "plain.so", "-lm"],
                    cwd=src, check=True, capture_output=True)
     plain = _exported(src / "plain.so")
     assert plain == exported

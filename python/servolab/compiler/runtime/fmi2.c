@@ -443,7 +443,7 @@ static void log_early(const fmi2CallbackFunctions *f, fmi2String name, const cha
     va_start(ap, fmt);
     vsnprintf(buf, sizeof buf, fmt, ap);
     va_end(ap);
-    f->logger(f->componentEnvironment, name ? name : "?", fmi2Error, "logStatusError", "%s", buf);
+    f->logger(f->componentEnvironment, name ? name : "?", fmi2Error, log_category_names[LOG_ERROR], "%s", buf);
 }
 
 fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2String fmuGUID,
