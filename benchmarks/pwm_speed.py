@@ -60,11 +60,15 @@ def bare_loop(path, stop, h=1e-3):
 
 
 def me_cvode(path, stop):
-    """fmpy's Model Exchange with CVode on the same FMU (m = 0.5); None if it fails."""
+    """fmpy's Model Exchange with CVode on the same FMU (m = 0.5); None if it fails.
+
+    The output interval is 0.997 ms, not 1 ms: fmpy's CVode fails ("tout too close to t0")
+    when an output point falls on a PWM period boundary (a time event).
+    """
     from fmpy import simulate_fmu
     try:
         return simulate_fmu(str(path), fmi_type="ModelExchange", solver="CVode", stop_time=stop,
-                            output_interval=1e-3, start_values={"m": 0.5}, output=["i", "w_m", "phi_m"])
+                            output_interval=0.997e-3, start_values={"m": 0.5}, output=["i", "w_m", "phi_m"])
     except Exception as exc:   # fmpy raises bare Exceptions (CVode "tout too close to t0")
         print(f"  fmpy ME + CVode failed: {exc}")
         return None

@@ -98,7 +98,7 @@ def test_build_library_model_not_found(tmp_path):
     message = one_line_error(run_cli("build", str(library), "--model", "ServoLab.Plants.Nope",
                                      "--out", str(tmp_path)))
     assert "ServoLab.Plants.Nope not found in" in message
-    assert "ServoLab.Plants.VoltageDrive" in message       # the models of that package
+    assert re.search(r"models there: (ServoLab\.Plants\.\w+, )+", message)   # the models of that package
 
 
 # item 6: --out checked before compiling; concurrent builds
