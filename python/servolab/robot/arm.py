@@ -191,6 +191,34 @@ def _trig(q):
     return np.cos(q1), np.sin(q1), np.cos(q1 + q2), np.sin(q1 + q2)
 
 
+def _dynamics_constants(arm):
+    """The parameter groups of the scalar fast paths (:func:`_gravity_floats`,
+    :func:`_inverse_dynamics_floats`), each formed in the order of the array functions so
+    that both give the same floats: ``(G1 / cos q1 coefficient, G2 / cos(q1 + q2) coefficient,
+    H11 - H22 - 2 (H12 - H22) part, H22, m2 l1 lc2)``."""
+    return ((arm.m1 * arm.lc1 + arm.m2 * arm.l1) * arm.g, arm.m2 * arm.g * arm.lc2,
+            arm.m1 * arm.lc1 ** 2 + arm.I1 + arm.m2 * arm.l1 ** 2, arm.m2 * arm.lc2 ** 2 + arm.I2,
+            arm.m2 * arm.l1 * arm.lc2)
+
+
+def _gravity_floats(k, q1, q2):
+    """:func:`gravity` of one pose in floats; `k` from :func:`_dynamics_constants`."""
+    g2 = k[1] * math.cos(q1 + q2)
+    return k[0] * math.cos(q1) + g2, g2
+
+
+def _inverse_dynamics_floats(k, q1, q2, w1, w2, a1, a2):
+    """``H(q) a + C(q, q̇) q̇ + G(q)`` of one state in floats (no tip force), the sum
+    :func:`inertia_matrix`, :func:`coriolis_vector` and :func:`gravity` give."""
+    h22 = k[3]
+    h12 = h22 + k[4] * math.cos(q2)
+    h11 = k[2] + h22 + 2.0 * (h12 - h22)
+    h = k[4] * math.sin(q2)
+    g2 = k[1] * math.cos(q1 + q2)
+    return ((h11 * a1 + h12 * a2) + (-h * w2 ** 2 - 2.0 * h * w1 * w2) + (k[0] * math.cos(q1) + g2),
+            (h12 * a1 + h22 * a2) + h * w1 ** 2 + g2)
+
+
 def forward_kinematics(arm: ArmParameters, q: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
     """Elbow and tip positions.
 

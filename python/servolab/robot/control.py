@@ -46,6 +46,9 @@ from ..errors import ConfigurationError
 from .arm import (
     ELBOW_BRANCHES,
     ArmParameters,
+    _dynamics_constants,
+    _gravity_floats,
+    _inverse_dynamics_floats,
     _solve2,
     coriolis_vector,
     gravity,
@@ -53,7 +56,7 @@ from .arm import (
     inverse_kinematics,
     jacobian,
 )
-from .trajectory import TrajectorySample
+from .trajectory import PointToPoint, TrajectorySample
 
 if TYPE_CHECKING:
     from numpy.typing import ArrayLike
@@ -108,16 +111,52 @@ def _sample_period(value):
     return value
 
 
-def _constant_reference(q):
-    q = _per_joint("reference", q)
-    zero = np.zeros(2)
-    sample = TrajectorySample(q, zero, zero)
-    return lambda t: sample
+def _read_only(array):
+    array.flags.writeable = False
+    return array
+
+
+class _ConstantReference:
+    """A constant pose as a trajectory at rest (the same sample at every `t`)."""
+
+    def __init__(self, q):
+        q = _read_only(_per_joint("reference", q))
+        zero = _read_only(np.zeros(2))
+        self.sample = TrajectorySample(q, zero, zero)
+        self._values = (*q.tolist(), 0.0, 0.0, 0.0, 0.0)
+
+    def __call__(self, t):
+        return self.sample
+
+    def _floats2(self, t):
+        return self._values
 
 
 def _as_reference(reference):
     """A trajectory (callable) as it is, a constant pose as a trajectory at rest."""
-    return reference if callable(reference) else _constant_reference(reference)
+    return reference if callable(reference) else _ConstantReference(reference)
+
+
+def _fast_sampler(reference):
+    """``t -> (q1, q2, q̇1, q̇2, q̈1, q̈2)`` in floats for the references that have one (a
+    2-joint :class:`PointToPoint`, a constant pose), else None (the general path)."""
+    kind = type(reference)
+    if kind is _ConstantReference or (kind is PointToPoint and len(reference._start) == 2):
+        return reference._floats2
+    return None
+
+
+def _sample_floats(reference, t):
+    """The reference at `t` as the sample and its six floats; floats None unless each of
+    position, velocity and acceleration is a float array of shape (2,)."""
+    sample = reference(t)
+    try:
+        arrays = (sample.position, sample.velocity, sample.acceleration)
+        if all(type(a) is np.ndarray and a.shape == (2,) and a.dtype == float for a in arrays):
+            return sample, (*arrays[0].tolist(), *arrays[1].tolist(), *arrays[2].tolist())
+    except AttributeError:
+        pass
+    return sample, None
 
 
 class JointFeedback:
@@ -144,6 +183,7 @@ class JointFeedback:
     ----------
     angles, speeds : tuple of str or None
     scale, offset : numpy.ndarray, shape (2,)
+        Read-only; assign a new value to change them.
     """
 
     def __init__(self, angles: Sequence[str] = ("q1", "q2"),
@@ -151,9 +191,29 @@ class JointFeedback:
                  offset: float | Sequence[float] = 0.0) -> None:
         self.angles = _names("angles", angles)
         self.speeds = None if speeds is None else _names("speeds", speeds)
-        self.scale = _per_joint("scale", scale)
-        self.offset = _per_joint("offset", offset)
+        self.scale = scale
+        self.offset = offset
         self.reset()
+
+    @property
+    def scale(self) -> np.ndarray:
+        """Joint value per measured unit, shape (2,) (read-only; assign a new value)."""
+        return self._scale
+
+    @scale.setter
+    def scale(self, value):
+        self._scale = _read_only(_per_joint("scale", value))
+        self._s1, self._s2 = self._scale.tolist()
+
+    @property
+    def offset(self) -> np.ndarray:
+        """Joint angle [rad] at a measured angle of 0, shape (2,) (read-only)."""
+        return self._offset
+
+    @offset.setter
+    def offset(self, value):
+        self._offset = _read_only(_per_joint("offset", value))
+        self._o1, self._o2 = self._offset.tolist()
 
     def reset(self) -> None:
         """Forget the previous sample (used to difference the angles)."""
@@ -174,15 +234,24 @@ class JointFeedback:
         q, qd : numpy.ndarray, shape (2,)
             [rad], [rad/s].
         """
-        q = self.offset + self.scale * np.array([y[name] for name in self.angles], dtype=float)
-        if self.speeds is not None:
-            qd = self.scale * np.array([y[name] for name in self.speeds], dtype=float)
-        elif self._previous is None or t <= self._previous[0]:
-            qd = np.zeros(2)
+        q1, q2, w1, w2 = self._read_floats(t, y)
+        return np.array([q1, q2]), np.array([w1, w2])
+
+    def _read_floats(self, t, y):
+        """:meth:`read` in floats: ``(q1, q2, q̇1, q̇2)``."""
+        a1, a2 = self.angles
+        s1, s2 = self._s1, self._s2
+        q1, q2 = self._o1 + s1 * float(y[a1]), self._o2 + s2 * float(y[a2])
+        speeds, previous = self.speeds, self._previous
+        if speeds is not None:
+            w1, w2 = s1 * float(y[speeds[0]]), s2 * float(y[speeds[1]])
+        elif previous is None or t <= previous[0]:
+            w1 = w2 = 0.0
         else:
-            qd = (q - self._previous[1]) / (t - self._previous[0])
-        self._previous = (t, q)
-        return q, qd
+            dt = t - previous[0]
+            w1, w2 = (q1 - previous[1]) / dt, (q2 - previous[2]) / dt
+        self._previous = (t, q1, q2)
+        return q1, q2, w1, w2
 
     def __repr__(self):
         return (f"JointFeedback(angles={self.angles}, speeds={self.speeds}, "
@@ -222,7 +291,9 @@ class JointController:
     A subclass implements :meth:`torque`.  After each call, ``last_position``,
     ``last_velocity`` (the joint state read), ``last_reference`` (the
     reference sample) and ``last_torque`` (the command, after saturation)
-    hold what the controller saw and did.
+    hold what the controller saw and did.  ``tau_max`` (and the gains ``kp``,
+    ``kd`` of the model-based controllers) are read-only arrays: assign a new
+    value to change them.
 
     Parameters
     ----------
@@ -249,17 +320,121 @@ class JointController:
                  commands: Sequence[str] = ("tau1", "tau2"),
                  tau_max: float | Sequence[float] = math.inf) -> None:
         self.sample_period = _sample_period(sample_period)
-        self.reference = _as_reference(reference)
+        self.reference = reference
         self.feedback = JointFeedback() if feedback is None else feedback
         self.commands = _names("commands", commands)
-        self.tau_max = _per_joint("tau_max", tau_max, positive=True, allow_inf=True)
+        self.tau_max = tau_max
         self.reset()
+
+    # The float path: a control law written in floats (``_torque_floats``, defined next to
+    # the ``torque`` it mirrors) runs when `torque` is not overridden (by a subclass or on
+    # the instance), the feedback
+    # is a plain JointFeedback and the reference gives floats; the ``last_*`` records are
+    # then made into arrays only when read.
+
+    @property
+    def reference(self) -> Reference:
+        """``reference(t) -> TrajectorySample`` (a constant pose given is made one)."""
+        return self._reference
+
+    @reference.setter
+    def reference(self, value):
+        self._reference = _as_reference(value)
+        self._sampler = _fast_sampler(self._reference)
+
+    @property
+    def feedback(self) -> JointFeedback:
+        """Where the joint state comes from."""
+        return self._feedback
+
+    @feedback.setter
+    def feedback(self, value):
+        self._feedback = value
+        self._fast_read = value._read_floats if type(value) is JointFeedback else None
+
+    @property
+    def tau_max(self) -> np.ndarray:
+        """Torque limits [N·m] per joint, shape (2,) (read-only; assign a new value)."""
+        return self._tau_max
+
+    @tau_max.setter
+    def tau_max(self, value):
+        self._tau_max = _read_only(_per_joint("tau_max", value, positive=True, allow_inf=True))
+        self._limits = self._tau_max.tolist()
+
+    def _float_law(self):
+        """The bound ``_torque_floats`` if it belongs to the class defining `torque`."""
+        cls = next(c for c in type(self).__mro__ if "torque" in c.__dict__)
+        return self._torque_floats if "_torque_floats" in cls.__dict__ else None
 
     def reset(self) -> None:
         """Clear the feedback's memory and the ``last_*`` records."""
         self.feedback.reset()
-        self.last_position = self.last_velocity = self.last_torque = None
-        self.last_reference = None
+        self._law = self._float_law()
+        self._pending = None
+        self._last_position = self._last_velocity = self._last_torque = None
+        self._last_reference = None
+
+    def _materialize(self):
+        """Turn the float record of the last call into the ``last_*`` arrays."""
+        q1, q2, w1, w2, reference, tau1, tau2 = self._pending
+        self._pending = None
+        self._last_position, self._last_velocity = np.array([q1, q2]), np.array([w1, w2])
+        if not isinstance(reference, TrajectorySample):
+            reference = TrajectorySample(*(np.array(reference[i:i + 2]) for i in (0, 2, 4)))
+        self._last_reference, self._last_torque = reference, np.array([tau1, tau2])
+
+    @property
+    def last_position(self) -> np.ndarray | None:
+        """Joint angles [rad] read at the last call, shape (2,); None before."""
+        if self._pending is not None:
+            self._materialize()
+        return self._last_position
+
+    @last_position.setter
+    def last_position(self, value):
+        if self._pending is not None:
+            self._materialize()
+        self._last_position = value
+
+    @property
+    def last_velocity(self) -> np.ndarray | None:
+        """Joint speeds [rad/s] read at the last call, shape (2,); None before."""
+        if self._pending is not None:
+            self._materialize()
+        return self._last_velocity
+
+    @last_velocity.setter
+    def last_velocity(self, value):
+        if self._pending is not None:
+            self._materialize()
+        self._last_velocity = value
+
+    @property
+    def last_reference(self) -> TrajectorySample | None:
+        """The reference sample of the last call; None before."""
+        if self._pending is not None:
+            self._materialize()
+        return self._last_reference
+
+    @last_reference.setter
+    def last_reference(self, value):
+        if self._pending is not None:
+            self._materialize()
+        self._last_reference = value
+
+    @property
+    def last_torque(self) -> np.ndarray | None:
+        """The command of the last call after saturation, shape (2,); None before."""
+        if self._pending is not None:
+            self._materialize()
+        return self._last_torque
+
+    @last_torque.setter
+    def last_torque(self, value):
+        if self._pending is not None:
+            self._materialize()
+        self._last_torque = value
 
     def torque(self, t: float, q: np.ndarray, qd: np.ndarray,
                reference: TrajectorySample) -> np.ndarray:
@@ -296,12 +471,37 @@ class JointController:
         dict of str to float
             ``{commands[0]: τ1, commands[1]: τ2}``.
         """
-        q, qd = self.feedback.read(t, y)
-        reference = self.reference(t)
+        tau1, tau2, _, _ = self._step(t, y)
+        names = self.commands
+        return {names[0]: tau1, names[1]: tau2}
+
+    def _step(self, t, y):
+        """One sample: record it, return the saturated torques and the joint speeds read,
+        ``(τ1, τ2, q̇1, q̇2)`` in floats."""
+        law, read = self._law, self._fast_read
+        if law is not None and read is not None and "torque" not in self.__dict__:
+            q1, q2, w1, w2 = read(t, y)
+            sampler = self._sampler
+            if sampler is not None:
+                reference = r = sampler(t)
+            else:
+                reference, r = _sample_floats(self._reference, t)
+            if r is not None:
+                tau1, tau2 = law(t, q1, q2, w1, w2, r)
+                lim1, lim2 = self._limits
+                tau1, tau2 = min(max(tau1, -lim1), lim1), min(max(tau2, -lim2), lim2)
+                self._pending = (q1, q2, w1, w2, reference, tau1, tau2)
+                return tau1, tau2, w1, w2
+            q, qd = np.array([q1, q2]), np.array([w1, w2])
+        else:
+            q, qd = self.feedback.read(t, y)
+            reference = self.reference(t)
         tau = np.minimum(np.maximum(self.torque(t, q, qd, reference), -self.tau_max), self.tau_max)
         self.last_position, self.last_velocity = q, qd
         self.last_reference, self.last_torque = reference, tau
-        return {name: float(value) for name, value in zip(self.commands, tau)}
+        tau1, tau2 = (float(value) for value in tau)
+        w1, w2 = (float(value) for value in qd)
+        return tau1, tau2, w1, w2
 
     def __repr__(self):
         return (f"{type(self).__name__}(sample_period={self.sample_period:g}, "
@@ -397,9 +597,39 @@ class _ModelBasedPD(JointController):
                  feedback: JointFeedback | None = None,
                  commands: Sequence[str] = ("tau1", "tau2"),
                  tau_max: float | Sequence[float] = math.inf) -> None:
-        self.kp, self.kd = _gain_matrix("kp", kp), _gain_matrix("kd", kd)
+        self.kp, self.kd = kp, kd
         self.model = ArmParameters() if model is None else model
         super().__init__(sample_period, reference, feedback, commands, tau_max)
+
+    @property
+    def kp(self) -> np.ndarray:
+        """Position gain, 2×2 (read-only; assign a new value)."""
+        return self._kp
+
+    @kp.setter
+    def kp(self, value):
+        self._kp = _read_only(_gain_matrix("kp", value))
+        self._kp_floats = tuple(self._kp.ravel().tolist())
+
+    @property
+    def kd(self) -> np.ndarray:
+        """Velocity gain, 2×2 (read-only; assign a new value)."""
+        return self._kd
+
+    @kd.setter
+    def kd(self, value):
+        self._kd = _read_only(_gain_matrix("kd", value))
+        self._kd_floats = tuple(self._kd.ravel().tolist())
+
+    @property
+    def model(self) -> ArmParameters:
+        """The controller's model of the arm."""
+        return self._model
+
+    @model.setter
+    def model(self, value):
+        self._model = value
+        self._constants = _dynamics_constants(value)
 
 
 class PDGravity(_ModelBasedPD):
@@ -450,6 +680,15 @@ class PDGravity(_ModelBasedPD):
         """
         return (self.kp @ (reference.position - q) + self.kd @ (reference.velocity - qd)
                 + gravity(self.model, q))
+
+    def _torque_floats(self, t, q1, q2, w1, w2, r):
+        """:meth:`torque` in floats; `r` the reference ``(q1, q2, q̇1, q̇2, q̈1, q̈2)``."""
+        k11, k12, k21, k22 = self._kp_floats
+        d11, d12, d21, d22 = self._kd_floats
+        e1, e2, f1, f2 = r[0] - q1, r[1] - q2, r[2] - w1, r[3] - w2
+        g1, g2 = _gravity_floats(self._constants, q1, q2)
+        return ((k11 * e1 + k12 * e2) + (d11 * f1 + d12 * f2) + g1,
+                (k21 * e1 + k22 * e2) + (d21 * f1 + d22 * f2) + g2)
 
 
 class ComputedTorque(_ModelBasedPD):
@@ -503,6 +742,15 @@ class ComputedTorque(_ModelBasedPD):
              + self.kp @ (reference.position - q))
         model = self.model
         return inertia_matrix(model, q) @ v + coriolis_vector(model, q, qd) + gravity(model, q)
+
+    def _torque_floats(self, t, q1, q2, w1, w2, r):
+        """:meth:`torque` in floats; `r` the reference ``(q1, q2, q̇1, q̇2, q̈1, q̈2)``."""
+        k11, k12, k21, k22 = self._kp_floats
+        d11, d12, d21, d22 = self._kd_floats
+        e1, e2, f1, f2 = r[0] - q1, r[1] - q2, r[2] - w1, r[3] - w2
+        v1 = r[4] + (d11 * f1 + d12 * f2) + (k11 * e1 + k12 * e2)
+        v2 = r[5] + (d21 * f1 + d22 * f2) + (k21 * e1 + k22 * e2)
+        return _inverse_dynamics_floats(self._constants, q1, q2, w1, w2, v1, v2)
 
 
 def joint_stiffness(arm: ArmParameters, q: Sequence[float], stiffness: ArrayLike) -> np.ndarray:
@@ -731,17 +979,62 @@ class TorqueToVoltage:
                  drives: DriveParameters | Sequence[DriveParameters] | None = None,
                  inputs: Sequence[str] = ("u1", "u2"), u_max: float | Sequence[float] = 12.0,
                  feedback: JointFeedback | None = None) -> None:
-        drives = DriveParameters() if drives is None else drives
-        self.drives = (drives, drives) if isinstance(drives, DriveParameters) else tuple(drives)
-        if len(self.drives) != 2 or not all(isinstance(d, DriveParameters) for d in self.drives):
-            raise ConfigurationError("drives must be one or two DriveParameters", "drives")
+        self.drives = DriveParameters() if drives is None else drives
         if feedback is not None and feedback is getattr(controller, "feedback", None):
             raise ConfigurationError("feedback must not be the controller's own", "feedback")
         self.controller = controller
         self.inputs = _names("inputs", inputs)
-        self.u_max = _per_joint("u_max", u_max, positive=True, allow_inf=True)
+        self.u_max = u_max
         self.feedback = feedback
         self.reset()
+
+    @property
+    def controller(self) -> JointController:
+        """The wrapped torque controller."""
+        return self._controller
+
+    @controller.setter
+    def controller(self, value):
+        self._controller = value
+        # the float path of a JointController: its torques and speeds without the dict
+        plain = isinstance(value, JointController) and \
+            type(value).__call__ is JointController.__call__
+        self._float_step = value._step if plain else None
+
+    @property
+    def drives(self) -> tuple[DriveParameters, DriveParameters]:
+        """The two joints' drive models."""
+        return self._drives
+
+    @drives.setter
+    def drives(self, value):
+        drives = (value, value) if isinstance(value, DriveParameters) else tuple(value)
+        if len(drives) != 2 or not all(isinstance(d, DriveParameters) for d in drives):
+            raise ConfigurationError("drives must be one or two DriveParameters", "drives")
+        self._drives = drives
+        # DriveParameters.voltage in floats: u = R (τ / (r Kt)) + (Kt r) w
+        self._drive_floats = tuple((d.R, d.r * d.Kt, d.Kt * d.r) for d in drives)
+
+    @property
+    def u_max(self) -> np.ndarray:
+        """Voltage limits [V] per joint, shape (2,) (read-only; assign a new value)."""
+        return self._u_max
+
+    @u_max.setter
+    def u_max(self, value):
+        self._u_max = _read_only(_per_joint("u_max", value, positive=True, allow_inf=True))
+        self._u_limits = self._u_max.tolist()
+
+    @property
+    def last_voltage(self) -> np.ndarray | None:
+        """The last command [V], shape (2,); None before the first call."""
+        if self._last_voltage is None and self._voltage_floats is not None:
+            self._last_voltage = np.array(self._voltage_floats)
+        return self._last_voltage
+
+    @last_voltage.setter
+    def last_voltage(self, value):
+        self._last_voltage, self._voltage_floats = value, None
 
     @property
     def sample_period(self) -> float:
@@ -771,6 +1064,16 @@ class TorqueToVoltage:
         dict of str to float
             ``{inputs[0]: u1, inputs[1]: u2}`` [V].
         """
+        step = self._float_step
+        if step is not None and self.feedback is None:
+            tau1, tau2, w1, w2 = step(t, y)
+            (r1, k1, b1), (r2, k2, b2) = self._drive_floats
+            lim1, lim2 = self._u_limits
+            u1 = min(max(r1 * (tau1 / k1) + b1 * w1, -lim1), lim1)
+            u2 = min(max(r2 * (tau2 / k2) + b2 * w2, -lim2), lim2)
+            self._last_voltage, self._voltage_floats = None, (u1, u2)
+            names = self.inputs
+            return {names[0]: u1, names[1]: u2}
         command = self.controller(t, y)
         tau = np.array([command[name] for name in self.controller.commands], dtype=float)
         w = self.controller.last_velocity if self.feedback is None else self.feedback.read(t, y)[1]

@@ -157,6 +157,7 @@ class PointToPoint:
     Attributes
     ----------
     q_start, q_end : numpy.ndarray
+        Read-only copies of the arguments.
     duration, t0, t_end : float
     profile : str
 
@@ -186,6 +187,12 @@ class PointToPoint:
         self.t0 = float(_vector("t0", t0, 1)[0])
         self.profile = profile
         self.t_end = self.t0 + self.duration
+        # the float path of one sampling instant works on copies made here: the arrays are
+        # private copies and read-only, so they cannot change behind it
+        self.q_start, self.q_end = self.q_start.copy(), self.q_end.copy()
+        self.q_start.flags.writeable = self.q_end.flags.writeable = False
+        self._start = self.q_start.tolist()
+        self._delta = (self.q_end - self.q_start).tolist()
 
     @classmethod
     def with_limits(cls, q_start: ArrayLike, q_end: ArrayLike, v_max: ArrayLike,
@@ -235,15 +242,40 @@ class PointToPoint:
                                 np.where(inside, dds / T ** 2, 0.0) * delta)
 
     def _at(self, t):
-        """The sample at one time, in floats (8x faster than the array path)."""
-        delta = self.q_end - self.q_start
+        """The sample at one time from :meth:`_floats` (8x faster than the array path)."""
+        return TrajectorySample(*(np.array(x, dtype=float) for x in self._floats(t)))
+
+    def _floats(self, t):
+        """Position, velocity and acceleration at one time `t` as lists of floats."""
+        start, delta = self._start, self._delta
         tau = (t - self.t0) / self.duration if self.duration else -1.0   # zero length: at rest
         if not 0.0 <= tau < 1.0:
-            zero = np.zeros_like(delta)
-            return TrajectorySample(self.q_start + (delta if tau >= 1.0 else zero), zero, zero.copy())
+            zero = [0.0] * len(delta)
+            return ([a + d for a, d in zip(start, delta)] if tau >= 1.0 else
+                    [a + 0.0 for a in start]), zero, zero[:]
         s, ds, dds = _scaling(self.profile, tau)
         T = self.duration
-        return TrajectorySample(self.q_start + s * delta, (ds / T) * delta, (dds / T ** 2) * delta)
+        v, a = ds / T, dds / T ** 2
+        return ([x + s * d for x, d in zip(start, delta)], [v * d for d in delta],
+                [a * d for d in delta])
+
+    def _floats2(self, t):
+        """:meth:`_floats` of a 2-joint move, flat: ``(q1, q2, q̇1, q̇2, q̈1, q̈2)``."""
+        (x1, x2), (d1, d2) = self._start, self._delta
+        tau = (t - self.t0) / self.duration if self.duration else -1.0
+        if not 0.0 <= tau < 1.0:
+            if tau >= 1.0:
+                return x1 + d1, x2 + d2, 0.0, 0.0, 0.0, 0.0
+            return x1 + 0.0, x2 + 0.0, 0.0, 0.0, 0.0, 0.0
+        if self.profile == "quintic":
+            s = tau ** 3 * (10 - 15 * tau + 6 * tau ** 2)
+            ds = 30 * tau ** 2 * (1 - tau) ** 2
+            dds = 60 * tau * (1 - tau) * (1 - 2 * tau)
+        else:
+            s, ds, dds = _scaling(self.profile, tau)
+        T = self.duration
+        v, a = ds / T, dds / T ** 2
+        return x1 + s * d1, x2 + s * d2, v * d1, v * d2, a * d1, a * d2
 
     def __repr__(self):
         return (f"PointToPoint({self.q_start.tolist()}, {self.q_end.tolist()}, "
