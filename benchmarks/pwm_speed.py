@@ -114,7 +114,7 @@ def main(argv=None):
         rows.insert(3, ("compiled exact reference (numba), m = 0.5", t_ref, stop, ""))
     print(f"{'case':52s} {'sim [s]':>8s} {'wall [s]':>9s} {'x real time':>12s}  target")
     for name, wall, simulated, target in rows:
-        print(f"{name:52s} {simulated:8.3g} {wall:9.4f} {simulated / wall:12.1f}  {target}")
+        print(f"{name:52s} {simulated:8.3g} {wall:9.4f} {simulated / wall:12.3g}  {target}")
     print(f"PI loop final w_l = {res.samples['w_l'][-1]:.6g} rad/s (AveragedDrive {res_avg.samples['w_l'][-1]:.6g})")
     if me is not None:
         print(f"FMU CS vs fmpy ME + CVode per simulated second: {(t_me / args.me_stop) / (t_bare / stop):.1f}x faster")

@@ -326,6 +326,7 @@ static int fd_jacobian(SLSolver *s, SLModel *m, double t, double rel_dx, double 
     for (i = 0; i < NZ; i++) s->zdt[i] = (s->zt[i] - s->z0[i]) / dt;
 #endif
     s->n_jacobians++;
+    s->jac_version = ++s->jac_counter;
     s->jac_valid = 1;
     return 0;
 }
@@ -559,12 +560,67 @@ static void exp_poly_eval(const SLSolver *s, double tau, double *x)
     (void)k; (void)tau; (void)x;
 }
 
-/* y(h) for the current f0, u2, u3: the series where it converges, else expm. */
+#if SL_PHI_N > 0
+/* The phi matrices for the current Jacobian and step h (the index of the slot holding them, or
+ * -1): the top block row of expm of the block matrix [hJ I 0 0; 0 0 I 0; 0 0 0 I; 0 0 0 0]
+ * is (e^hJ, phi_1, phi_2, phi_3)(hJ).  Kept while the Jacobian (a mode's, reused over steps)
+ * and h stay the same to the rounding of time (steps to communication points t_k - t_(k-1)
+ * differ in the last bits of t):
+ * then a step is three matrix-vector products. */
+static int exp_phi(SLSolver *s, double h)
+{
+    const int n = 4 * NX;
+    double *M = s->ework[0], *E = s->ework[1];
+    int i, j, k, q;
+    for (q = 0; q < 2; q++)
+        if (s->phi_version[q] == s->jac_version &&
+            fabs(s->phi_h[q] - h) <= 8.0 * DBL_EPSILON * fmax(h, fabs(s->tstep)))
+            return q;
+    q = 1 - s->phi_last;
+    for (i = 0; i < n * n; i++) M[i] = 0.0;
+    for (i = 0; i < NX; i++) {
+        for (j = 0; j < NX; j++) M[i * n + j] = s->jac[i * NX + j] * h;
+        for (k = 1; k < 4; k++) M[((k - 1) * NX + i) * n + k * NX + i] = 1.0;
+    }
+    if (expm(s, n, M, E)) return -1;
+    for (i = 0; i < NX; i++)
+        for (j = 0; j < NX; j++) {
+            s->phi[q][0][i * NX + j] = h * E[i * n + NX + j];
+            s->phi[q][1][i * NX + j] = h * h * E[i * n + 2 * NX + j];
+            s->phi[q][2][i * NX + j] = 2.0 * h * h * h * E[i * n + 3 * NX + j];
+        }
+    s->phi_version[q] = s->jac_version;
+    s->phi_h[q] = h;
+    s->phi_last = q;
+    return q;
+}
+
+/* x0 + y(tau) from the phi matrices of tau; nonzero if they cannot be computed. */
+static int exp_phi_solution(SLSolver *s, double tau, double *x)
+{
+    int i, j, q = exp_phi(s, tau);
+    if (q < 0) return 1;
+    for (i = 0; i < NX; i++) {
+        double v = s->x0[i];
+        for (j = 0; j < NX; j++)
+            v += s->phi[q][0][i * NX + j] * s->k[0][j] + s->phi[q][1][i * NX + j] * s->u2[j]
+                 + s->phi[q][2][i * NX + j] * s->u3[j];
+        x[i] = v;
+    }
+    return 0;
+}
+#endif
+
+/* y(h) for the current f0, u2, u3: the series where it converges, else the phi matrices
+ * (small models) or the augmented matrix exponential. */
 static int exp_propagate(SLSolver *s, double h, double *x)
 {
     s->npoly = 0;
     if (s->jnorm * h <= SL_TAYLOR_NORM) exp_series(s, h);
     if (s->npoly > 0) { exp_poly_eval(s, h, x); return 0; }
+#if SL_PHI_N > 0
+    if (exp_phi_solution(s, h, x) == 0) return 0;
+#endif
     return exp_matrix_solution(s, h, x);
 }
 
@@ -606,6 +662,7 @@ static int exp_jacobian(SLSolver *s, SLModel *m, double t)
             memcpy(s->zjac, e->zjac, sizeof s->zjac);
             memcpy(s->zdt, e->zdt, sizeof s->zdt);
             s->jnorm = e->norm;
+            s->jac_version = e->version;
             e->used = ++s->mode_clock;
             s->jac_valid = 1;
             s->n_mode_hits++;
@@ -622,6 +679,7 @@ static int exp_jacobian(SLSolver *s, SLModel *m, double t)
     memcpy(slot->zjac, s->zjac, sizeof s->zjac);
     memcpy(slot->zdt, s->zdt, sizeof s->zdt);
     slot->norm = s->jnorm;
+    slot->version = s->jac_version;
     slot->born = s->n_steps;
     slot->used = ++s->mode_clock;
     return 0;
@@ -637,6 +695,9 @@ static int exp_jacobian(SLSolver *s, SLModel *m, double t)
 static int exp_solution(SLSolver *s, double tau, double *x)
 {
     if (s->npoly > 0) { exp_poly_eval(s, tau, x); return 0; }
+#if SL_PHI_N > 0
+    if (exp_phi_solution(s, tau, x) == 0) return 0;
+#endif
     return exp_matrix_solution(s, tau, x);
 }
 
@@ -660,6 +721,7 @@ static int exponential_step(SLSolver *s, SLModel *m, double t, double h, double 
 {
     if (!s->jac_valid && exp_jacobian(s, m, t)) return -1;
     s->hstep = h;
+    s->tstep = t;
     memcpy(s->u2, s->ft, sizeof s->u2);
     memset(s->u3, 0, sizeof s->u3);
     if (exp_propagate(s, h, s->x1)) return 1;

@@ -100,18 +100,26 @@
 #define SL_JAC_REUSE 20
 #endif
 #if SL_SOLVER_METHOD == SL_METHOD_EXPONENTIAL
-#define SL_EXP_N (SL_DIM(NX) + 3)
 #define SL_MODE_DOUBLES (NKEY + NX * NX + NX + NZ * NX + NZ + 1)
 #if SL_MODE_DOUBLES <= 32768
 #define SL_MODE_SLOTS 16
 #elif SL_MODE_DOUBLES <= 524288
 #define SL_MODE_SLOTS 1
 #endif
+#if NX <= 16
+#define SL_PHI_N NX         /* long steps: phi_k(hJ) matrices per Jacobian and step size */
+#define SL_EXP_N (4 * SL_DIM(NX))
+#else
+#define SL_EXP_N (SL_DIM(NX) + 3)
+#endif
 #else
 #define SL_EXP_N 1
 #endif
 #ifndef SL_MODE_SLOTS
 #define SL_MODE_SLOTS 0
+#endif
+#ifndef SL_PHI_N
+#define SL_PHI_N 0
 #endif
 
 #ifndef SL_ATOL_SCALE
@@ -145,6 +153,7 @@ typedef struct SLModeEntry {
     double zjac[SL_DIM(NZ) * SL_DIM(NX)], zdt[SL_DIM(NZ)];
     double norm;                  /* |J| (infinity norm) */
     long born;                    /* n_steps when it was computed */
+    unsigned long version;        /* the solver's jac_version of this Jacobian */
     unsigned long used;           /* 0: empty; else the solver's mode_clock at the last use */
 } SLModeEntry;
 
@@ -181,13 +190,20 @@ typedef struct SLSolver {
      * matrix work arrays */
     int npoly, jac_refresh;
     double poly[SL_TAYLOR_TERMS][SL_DIM(NX)];
-    double hstep, jnorm;
+    double hstep, tstep, jnorm;
     double u2[SL_DIM(NX)], u3[SL_DIM(NX)];
     long n_mode_hits;
 #if SL_MODE_SLOTS > 0
     unsigned long mode_clock;
     SLModeEntry modes[SL_MODE_SLOTS];
 #endif
+    /* steps with |J h| > SL_TAYLOR_NORM (small models): h phi_1(hJ), h^2 phi_2(hJ),
+     * 2 h^3 phi_3(hJ) for the Jacobian of version phi_version[q] and the step phi_h[q], two
+     * of them (the step and its midpoint, where the remainder is evaluated) */
+    unsigned long jac_version, jac_counter, phi_version[2];
+    double phi_h[2];
+    int phi_last;
+    double phi[2][3][SL_DIM(SL_PHI_N) * SL_DIM(SL_PHI_N)];
     double ework[7][SL_EXP_N * SL_EXP_N], ecol[SL_EXP_N];
     int epiv[SL_EXP_N];
     /* A time event exactly at the end of a doStep is handled there (the outputs
