@@ -82,3 +82,13 @@ def test_every_plant_validates_and_has_a_step_size(fmu, model):
     root = description(path)
     assert float(root.find("DefaultExperiment").get("stepSize")) > 0
     assert root.get("version") == "0.1.0"
+
+
+def test_capability_flags(voltage):
+    """What the runtime implements is declared (issue 12, item 12): FMU states and their
+    serialization, and that fmi2CompletedIntegratorStep never asks for an event."""
+    me, cs = voltage.find("ModelExchange"), voltage.find("CoSimulation")
+    assert me.get("completedIntegratorStepNotNeeded") == "true"
+    for interface in (me, cs):
+        assert interface.get("canGetAndSetFMUstate") == "true"
+        assert interface.get("canSerializeFMUstate") == "true"

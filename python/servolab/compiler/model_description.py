@@ -171,7 +171,9 @@ def model_description_xml(model, guid, source_files, generation_tool, version=No
     if version:
         header["version"] = version
     root = ET.Element("fmiModelDescription", header)
-    for tag, extra in (("ModelExchange", {}),
+    # fmi2CompletedIntegratorStep never asks for an event (no step events, no dynamic state
+    # selection): importers may skip it
+    for tag, extra in (("ModelExchange", {"completedIntegratorStepNotNeeded": "true"}),
                        ("CoSimulation", {"canHandleVariableCommunicationStepSize": "true"})):
         el = ET.SubElement(root, tag, {
             "modelIdentifier": model.identifier,
