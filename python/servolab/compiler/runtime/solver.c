@@ -562,7 +562,7 @@ static void exp_poly_eval(const SLSolver *s, double tau, double *x)
 
 #if SL_PHI_N > 0
 /* The phi matrices for the current Jacobian and step h (the index of the slot holding them, or
- * -1): the top block row of expm of the block matrix [hJ I 0 0; 0 0 I 0; 0 0 0 I; 0 0 0 0]
+ * -1 if not kept: the caller uses the augmented exponential): the top block row of expm of the block matrix [hJ I 0 0; 0 0 I 0; 0 0 0 I; 0 0 0 0]
  * is (e^hJ, phi_1, phi_2, phi_3)(hJ).  Kept while the Jacobian (a mode's, reused over steps)
  * and h stay the same to the rounding of time (steps to communication points t_k - t_(k-1)
  * differ in the last bits of t):
@@ -572,10 +572,22 @@ static int exp_phi(SLSolver *s, double h)
     const int n = 4 * NX;
     double *M = s->ework[0], *E = s->ework[1];
     int i, j, k, q;
+    const double tol = 8.0 * DBL_EPSILON * fmax(h, fabs(s->tstep));
     for (q = 0; q < 2; q++)
-        if (s->phi_version[q] == s->jac_version &&
-            fabs(s->phi_h[q] - h) <= 8.0 * DBL_EPSILON * fmax(h, fabs(s->tstep)))
-            return q;
+        if (s->phi_version[q] == s->jac_version && fabs(s->phi_h[q] - h) <= tol) return q;
+    /* the larger exponential pays only for a step size that repeats: build for one already
+     * seen in an earlier step with this Jacobian (equal steps between communication points),
+     * not for the varying steps between events */
+    for (q = 0; q < 2; q++)
+        if (s->seen_version[q] == s->jac_version && fabs(s->seen_h[q] - h) <= tol &&
+            s->seen_step[q] != s->n_steps) break;
+    if (q == 2) {
+        q = s->seen_last = 1 - s->seen_last;
+        s->seen_version[q] = s->jac_version;
+        s->seen_h[q] = h;
+        s->seen_step[q] = s->n_steps;
+        return -1;
+    }
     q = 1 - s->phi_last;
     for (i = 0; i < n * n; i++) M[i] = 0.0;
     for (i = 0; i < NX; i++) {

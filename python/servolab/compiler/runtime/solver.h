@@ -200,9 +200,10 @@ typedef struct SLSolver {
     /* steps with |J h| > SL_TAYLOR_NORM (small models): h phi_1(hJ), h^2 phi_2(hJ),
      * 2 h^3 phi_3(hJ) for the Jacobian of version phi_version[q] and the step phi_h[q], two
      * of them (the step and its midpoint, where the remainder is evaluated) */
-    unsigned long jac_version, jac_counter, phi_version[2];
-    double phi_h[2];
-    int phi_last;
+    unsigned long jac_version, jac_counter, phi_version[2], seen_version[2];
+    double phi_h[2], seen_h[2];
+    long seen_step[2];
+    int phi_last, seen_last;
     double phi[2][3][SL_DIM(SL_PHI_N) * SL_DIM(SL_PHI_N)];
     double ework[7][SL_EXP_N * SL_EXP_N], ecol[SL_EXP_N];
     int epiv[SL_EXP_N];
