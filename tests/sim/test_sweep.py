@@ -302,8 +302,16 @@ servolab.sweep(case, {"kp": [0.01, 0.02, 0.03, 0.05, 0.08], "L": [2e-5, 4e-5, 6.
 
 
 def _run_script(*args):
+    # its own process group: the workers it leaves orphaned are killed with it after the test
     return subprocess.Popen([sys.executable, "-c", KILL_SCRIPT, *map(str, args)],
-                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, start_new_session=True)
+
+
+def _kill_group(proc):
+    try:
+        os.killpg(proc.pid, signal.SIGKILL)
+    except ProcessLookupError:
+        pass
 
 
 def _seeds(log):
@@ -325,6 +333,7 @@ def test_kill_9_mid_sweep_then_resume_runs_each_point_exactly_once(fmu, tmp_path
     done = sorted(int(p.stem) for p in (store / "points").glob("[0-9]*.json"))
     assert 12 <= len(done) < 40
     time.sleep(0.3)                                 # orphaned workers finish their point
+    _kill_group(proc)                               # then they go, as a job's kill would take them
     resumed = _run_script(fmu_path, store, log2)
     assert resumed.wait(120) == 0, resumed.stderr.read()
     records = sorted((store / "points").glob("[0-9]*.json"))
