@@ -10,7 +10,7 @@ equation
   drive2.u = u2;
   annotation (
     experiment(StartTime=0, StopTime=2, Tolerance=1e-6, Interval=1e-3),
-    __servolab(solver="rosenbrock"),
+    __servolab(solver="exponential"),
     Documentation(info="<html>
 <p>The two-axis robot of <a href=\"modelica://ServoLab.Plants.BaseClasses.PartialTwoAxisRobot\">PartialTwoAxisRobot</a>
 with ideal amplifiers (<a href=\"modelica://ServoLab.Drives.VoltageFed\">VoltageFed</a> drives).

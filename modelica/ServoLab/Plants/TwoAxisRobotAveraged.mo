@@ -17,7 +17,7 @@ equation
   drive2.m = duty2;
   annotation (
     experiment(StartTime=0, StopTime=2, Tolerance=1e-6, Interval=1e-3),
-    __servolab(solver="rosenbrock"),
+    __servolab(solver="exponential"),
     Documentation(info="<html>
 <p>The two-axis robot with each bridge replaced by its PWM-period average
 (<a href=\"modelica://ServoLab.Drives.AveragedBridgeFed\">AveragedBridgeFed</a>), for long runs

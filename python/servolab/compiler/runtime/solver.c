@@ -415,8 +415,9 @@ static void rodas_dense(SLSolver *s, double theta, double *x)
  * The solution is the power series y(tau) = sum_k c_k tau^k, k c_k = J c_(k-1) + (f0, ft, u3)
  * for k = 1, 2, 3, summed until its terms fall below double precision (|J h| <=
  * SL_TAYLOR_NORM): dense output and event location are then polynomial evaluations.
- * Longer (stiff) steps use the matrix exponential of the augmented system z = (y, 1, tau,
- * tau^2), Pade (6,6) with scaling and squaring.
+ * Longer (stiff) steps use the phi_k(hJ) matrices (models up to 16 states, scaling and
+ * modified squaring, kept per Jacobian and step size), else the matrix exponential of the
+ * augmented system z = (y, 1, tau, tau^2), Pade (6,6) with scaling and squaring.
  *
  * J, ft and the indicators' dz/dx, dz/dt are finite differences, exact for an affine model up
  * to rounding (perturbations of a percent of the states keep it small).  For an affine model
@@ -561,48 +562,81 @@ static void exp_poly_eval(const SLSolver *s, double tau, double *x)
 }
 
 #if SL_PHI_N > 0
-/* The phi matrices for the current Jacobian and step h (the index of the slot holding them, or
- * -1 if not kept: the caller uses the augmented exponential): the top block row of expm of the block matrix [hJ I 0 0; 0 0 I 0; 0 0 0 I; 0 0 0 0]
- * is (e^hJ, phi_1, phi_2, phi_3)(hJ).  Kept while the Jacobian (a mode's, reused over steps)
- * and h stay the same to the rounding of time (steps to communication points t_k - t_(k-1)
- * differ in the last bits of t):
- * then a step is three matrix-vector products. */
-static int exp_phi(SLSolver *s, double h)
+/* C = A B, NX x NX row-major. */
+static void mat_mul(const double *A, const double *B, double *C)
 {
-    const int n = 4 * NX;
-    double *M = s->ework[0], *E = s->ework[1];
-    int i, j, k, q;
-    const double tol = 8.0 * DBL_EPSILON * fmax(h, fabs(s->tstep));
-    for (q = 0; q < 2; q++)
-        if (s->phi_version[q] == s->jac_version && fabs(s->phi_h[q] - h) <= tol) return q;
-    /* the larger exponential pays only for a step size that repeats: build for one already
-     * seen in an earlier step with this Jacobian (equal steps between communication points),
-     * not for the varying steps between events */
-    for (q = 0; q < 2; q++)
-        if (s->seen_version[q] == s->jac_version && fabs(s->seen_h[q] - h) <= tol &&
-            s->seen_step[q] != s->n_steps) break;
-    if (q == 2) {
-        q = s->seen_last = 1 - s->seen_last;
-        s->seen_version[q] = s->jac_version;
-        s->seen_h[q] = h;
-        s->seen_step[q] = s->n_steps;
-        return -1;
-    }
-    q = 1 - s->phi_last;
-    for (i = 0; i < n * n; i++) M[i] = 0.0;
-    for (i = 0; i < NX; i++) {
-        for (j = 0; j < NX; j++) M[i * n + j] = s->jac[i * NX + j] * h;
-        for (k = 1; k < 4; k++) M[((k - 1) * NX + i) * n + k * NX + i] = 1.0;
-    }
-    if (expm(s, n, M, E)) return -1;
+    int i, j, k;
     for (i = 0; i < NX; i++)
         for (j = 0; j < NX; j++) {
-            s->phi[q][0][i * NX + j] = h * E[i * n + NX + j];
-            s->phi[q][1][i * NX + j] = h * h * E[i * n + 2 * NX + j];
-            s->phi[q][2][i * NX + j] = 2.0 * h * h * h * E[i * n + 3 * NX + j];
+            double acc = 0.0;
+            for (k = 0; k < NX; k++) acc += A[i * NX + k] * B[k * NX + j];
+            C[i * NX + j] = acc;
         }
+    (void)A; (void)B; (void)C; (void)k;
+}
+
+/* Slot q := tau phi_1, tau^2 phi_2, 2 tau^3 phi_3 of tau J, from F[k] = phi_k(tau J). */
+static void phi_keep(SLSolver *s, int q, double tau, double *const F[4])
+{
+    int i;
+    for (i = 0; i < NX * NX; i++) {
+        s->phi[q][0][i] = tau * F[1][i];
+        s->phi[q][1][i] = tau * tau * F[2][i];
+        s->phi[q][2][i] = 2.0 * tau * tau * tau * F[3][i];
+    }
     s->phi_version[q] = s->jac_version;
-    s->phi_h[q] = h;
+    s->phi_h[q] = tau;
+}
+
+/* The slot holding the phi matrices of the current Jacobian and step h (-1 if they cannot
+ * be computed), built if missing by scaling and modified squaring (Skaflestad & Wright, Appl.
+ * Numer. Math. 59, 2009): the Taylor series of phi_k(Z) = sum_i Z^i / (i + k)! at
+ * Z = h J / 2^s with |Z| <= 1/2, then s doublings
+ *   phi_k(2Z) = 2^-k (e^Z phi_k(Z) + sum_(j=1..k) phi_j(Z) / (k - j)!),
+ * four NX x NX products each.  The level before the last is the midpoint h/2, where a
+ * non-affine step evaluates its remainder: kept in the other slot.  A step is then three
+ * matrix-vector products; h is matched to the rounding of time (steps to communication
+ * points t_k - t_(k-1) differ in the last bits of t). */
+static int exp_phi(SLSolver *s, double h)
+{
+    double *F[4] = { s->ework[0], s->ework[1], s->ework[2], s->ework[3] };
+    double *Z = s->ework[4], *P = s->ework[5], *T = s->ework[6];
+    const double tol = 8.0 * DBL_EPSILON * fmax(h, fabs(s->tstep));
+    double scale = 1.0, nu, bound = 1.0, inv_fact[SL_TAYLOR_TERMS + 4];
+    int i, k, d, q, squarings = 0;
+    for (q = 0; q < 2; q++)
+        if (s->phi_version[q] == s->jac_version && fabs(s->phi_h[q] - h) <= tol) return q;
+    if (!(s->jnorm * h <= DBL_MAX)) return -1;
+    while (s->jnorm * h * scale > 0.5) { scale *= 0.5; squarings++; }
+    nu = s->jnorm * h * scale;
+    inv_fact[0] = 1.0;
+    for (i = 1; i < SL_TAYLOR_TERMS + 4; i++) inv_fact[i] = inv_fact[i - 1] / i;
+    for (i = 0; i < NX * NX; i++) {
+        Z[i] = s->jac[i] * (h * scale);
+        P[i] = (i % (NX + 1) == 0) ? 1.0 : 0.0;
+        for (k = 0; k < 4; k++) F[k][i] = P[i] * inv_fact[k];
+    }
+    for (i = 1; i < SL_TAYLOR_TERMS && bound > 0x1p-54; i++) {   /* P = Z^i */
+        int j;
+        mat_mul(P, Z, T);
+        memcpy(P, T, sizeof(double) * (size_t)(NX * NX));
+        for (j = 0; j < NX * NX; j++)
+            for (k = 0; k < 4; k++) F[k][j] += P[j] * inv_fact[i + k];
+        bound *= nu / (i + 1);
+    }
+    q = 1 - s->phi_last;
+    for (d = 0; d < squarings; d++) {
+        if (d == squarings - 1) phi_keep(s, 1 - q, 0.5 * h, F);
+        mat_mul(F[0], F[3], T);
+        for (i = 0; i < NX * NX; i++) F[3][i] = 0.125 * (T[i] + 0.5 * F[1][i] + F[2][i] + F[3][i]);
+        mat_mul(F[0], F[2], T);
+        for (i = 0; i < NX * NX; i++) F[2][i] = 0.25 * (T[i] + F[1][i] + F[2][i]);
+        mat_mul(F[0], F[1], T);
+        for (i = 0; i < NX * NX; i++) F[1][i] = 0.5 * (T[i] + F[1][i]);
+        mat_mul(F[0], F[0], T);
+        memcpy(F[0], T, sizeof(double) * (size_t)(NX * NX));
+    }
+    phi_keep(s, q, h, F);
     s->phi_last = q;
     return q;
 }

@@ -19,15 +19,17 @@
  *                     same point.  For stiff models (switched power
  *                     electronics with ideal switches Ron/Goff).  Costs
  *                     NX + 7 evaluations per step.
- *   SL_METHOD_EXPONENTIAL      exact integration of models that are affine
- *                     in their states and time between events
- *                     (SL_JACOBIAN_CONSTANT, checked by the code generator):
- *                     J and df/dt once per segment between events (NX + 1
- *                     evaluations), then the matrix exponential of the
- *                     augmented system (Pade (6,6), scaling and squaring):
- *                     no truncation error, one evaluation per step, exact
- *                     dense output; L-stable by construction.  Switched
- *                     linear circuits: PWM-driven H-bridges.
+ *   SL_METHOD_EXPONENTIAL      exponential integration (solver.c): exact
+ *                     for models affine in their states and time between
+ *                     events (SL_JACOBIAN_CONSTANT, checked by the code
+ *                     generator: no truncation error, exact dense output,
+ *                     J per mode, cached), third order with the nonlinear
+ *                     remainder interpolated otherwise; the linear part by
+ *                     a power series, the phi_k(hJ) matrices (scaling and
+ *                     modified squaring) or the matrix exponential of the
+ *                     augmented system; L-stable by construction.  Switched
+ *                     linear circuits (PWM-driven H-bridges) and stiff
+ *                     linear electrics on nonlinear mechanics (the robots).
  * Selection: the compile-time macro SL_SOLVER_METHOD (e.g. in config.h;
  * default SL_METHOD_DOPRI5) gives the value that sl_solver_init stores in
  * SLSolver.method; changing s->method after sl_solver_init (before the
@@ -81,7 +83,7 @@
 #endif
 
 /* Exponential method: terms of the series (solver.c), the norm |J h| up to which a step is
- * a series, the size of the augmented matrix of longer steps (work arrays only where the
+ * a series, the size of the work matrices of longer steps (only where the
  * model asks for the method), and the number of modes whose Jacobians are cached (affine
  * models; bounded to ~4 MB). */
 #ifndef SL_TAYLOR_TERMS
@@ -108,10 +110,8 @@
 #endif
 #if NX <= 16
 #define SL_PHI_N NX         /* long steps: phi_k(hJ) matrices per Jacobian and step size */
-#define SL_EXP_N (4 * SL_DIM(NX))
-#else
-#define SL_EXP_N (SL_DIM(NX) + 3)
 #endif
+#define SL_EXP_N (SL_DIM(NX) + 3)
 #else
 #define SL_EXP_N 1
 #endif
@@ -200,10 +200,9 @@ typedef struct SLSolver {
     /* steps with |J h| > SL_TAYLOR_NORM (small models): h phi_1(hJ), h^2 phi_2(hJ),
      * 2 h^3 phi_3(hJ) for the Jacobian of version phi_version[q] and the step phi_h[q], two
      * of them (the step and its midpoint, where the remainder is evaluated) */
-    unsigned long jac_version, jac_counter, phi_version[2], seen_version[2];
-    double phi_h[2], seen_h[2];
-    long seen_step[2];
-    int phi_last, seen_last;
+    unsigned long jac_version, jac_counter, phi_version[2];
+    double phi_h[2];
+    int phi_last;
     double phi[2][3][SL_DIM(SL_PHI_N) * SL_DIM(SL_PHI_N)];
     double ework[7][SL_EXP_N * SL_EXP_N], ecol[SL_EXP_N];
     int epiv[SL_EXP_N];
