@@ -5,6 +5,7 @@ model AveragedDrive "Joint drive with a duty-averaged H-bridge: the interface of
   extends ServoLab.Drives.AveragedBridgeFed;
   annotation (
     experiment(StartTime=0, StopTime=0.1, Tolerance=1e-6),
+    __servolab(solver="exponential"),
     Documentation(info="<html>
 <p>Replaces the switching bridge of <code>PWMDrive</code> by its average over a PWM period:
 mean voltage <code>m*Vdc</code>, less the dead-time error <code>2*t_dead*f_pwm*Vdc</code>

@@ -6,6 +6,7 @@ model VoltageDrive "Voltage-driven DC motor, ideal gear and damped load inertia 
   extends ServoLab.Drives.VoltageFed;
   annotation (
     experiment(StartTime=0, StopTime=0.1, Tolerance=1e-6, Interval=1e-4),
+    __servolab(solver="exponential"),
     Documentation(info="<html>
 <p>Single-axis joint drive of Asada, <em>Introduction to Robotics</em>, ch. 2.2: a brushed
 DC motor (eq. 2.1.1&ndash;2.1.4) drives the load inertia <code>Il</code> through an ideal
