@@ -850,16 +850,19 @@ static double poly_root(const double *a, int n, int positive_at_0, double t0, do
 /* Event location on the series: each crossed indicator along the step is the polynomial
  * z0 + dz/dt tau + dz/dx y(tau) (exact for an affine model), its root is found by Newton,
  * and the model is evaluated at the first time at or after the earliest root where it shows
- * the crossing.  Returns 0 with the model evaluated at *tev (states in xt), 1 where this does
- * not apply (the caller brackets with model evaluations), -1 on failure. */
+ * the crossing.  Not affine: the polynomial is made to meet the model's indicator at the
+ * step end, a root the model does not confirm is corrected by Newton steps on the model's
+ * value, and the bracket's left end, SL_EVENT_TOL / 2 earlier, must not show the crossing.
+ * Returns 0 with the model evaluated at *tev (states in xt), 1 where this does not apply (the
+ * caller brackets with model evaluations), -1 on failure. */
 static int exp_locate(SLSolver *s, SLModel *m, double t0, double h, double t1, double *tev)
 {
-    double a[SL_TAYLOR_TERMS + 1], best = h, gap;
-    int i, j, k, found = 0, tries;
+    double a[SL_TAYLOR_TERMS + 1], first[SL_TAYLOR_TERMS + 1], best = h, gap, clear = t0;
+    int i, j, k, kfirst = -1, tries;
     if (s->npoly == 0 || !s->jac_valid) return 1;
     for (k = 0; k < NZ; k++) {
         int p0 = s->z0[k] > 0.0, p1 = s->z1[k] > 0.0;
-        double root;
+        double root, slope;
         if (p0 == p1 || p1 == (m->rel[k] != 0)) continue;
         a[0] = s->z0[k];
         for (j = 1; j <= s->npoly; j++) {
@@ -867,41 +870,48 @@ static int exp_locate(SLSolver *s, SLModel *m, double t0, double h, double t1, d
             for (i = 0; i < NX; i++) v += s->zjac[k * NX + i] * s->poly[j - 1][i];
             a[j] = v;
         }
+        /* not affine: dz/dx is a difference quotient (perhaps a few steps old); the mismatch
+         * at the step end spread linearly */
+        if (!SL_JACOBIAN_CONSTANT) a[1] += (s->z1[k] - poly_value(a, s->npoly, h, &slope)) / h;
         root = poly_root(a, s->npoly, p0, t0, best);
         if (root < 0.0) {
             if (best == h) return 1;   /* the series does not see this crossing */
             continue;                  /* it crosses after an earlier root */
         }
         best = root;
-        found = 1;
+        kfirst = k;
+        if (!SL_JACOBIAN_CONSTANT) memcpy(first, a, sizeof(double) * (size_t)(s->npoly + 1));
     }
-    if (!found) return 1;
+    if (kfirst < 0) return 1;
     gap = 0.0;
     for (tries = 0; tries < 6; tries++) {
-        double te = t0 + best + gap;
+        double te = t0 + best + gap, step = 0.0, slope;
         if (te >= t1) te = t1;
+        if (!SL_JACOBIAN_CONSTANT) {
+            double ta = te - fmax(0.5 * SL_EVENT_TOL, 8.0 * DBL_EPSILON * fabs(t1));
+            if (ta > clear) {
+                exponential_dense(s, (ta - t0) / h, s->xt);
+                if (eval_at(s, m, ta, s->xt, NULL)) return -1;
+                model_event_indicators(m, s->zt);
+                if (crossed(m, s->z0, s->zt)) return 1;
+            }
+        }
         exponential_dense(s, (te - t0) / h, s->xt);
         if (te == t1) copy_x(s->xt, s->x1);
         if (eval_at(s, m, te, s->xt, NULL)) return -1;
         model_event_indicators(m, s->zt);
         if (crossed(m, s->z0, s->zt)) {
-#if !SL_JACOBIAN_CONSTANT
-            /* the series is exact only for the affine part: check the bracket's left end too */
-            double ta = t0 + best - fmax(SL_EVENT_TOL * 1e-3, 8.0 * DBL_EPSILON * fabs(t1));
-            if (ta > t0) {
-                exponential_dense(s, (ta - t0) / h, s->xt);
-                if (eval_at(s, m, ta, s->xt, NULL)) return -1;
-                model_event_indicators(m, s->zt);
-                if (crossed(m, s->z0, s->zt)) return 1;
-                exponential_dense(s, (te - t0) / h, s->xt);
-                if (eval_at(s, m, te, s->xt, NULL)) return -1;
-            }
-#endif
             *tev = te;
             return 0;
         }
         if (te == t1) return 1;
+        clear = te;
         gap = (gap == 0.0) ? 2.0 * DBL_EPSILON * fabs(te) + DBL_MIN : 4.0 * gap;
+        if (!SL_JACOBIAN_CONSTANT) {
+            poly_value(first, s->npoly, te - t0, &slope);
+            if (slope != 0.0) step = -s->zt[kfirst] / slope;
+            if (step > 0.0) gap = te - t0 - best + step + 2.0 * DBL_EPSILON * fabs(te);
+        }
     }
     return 1;
 }
