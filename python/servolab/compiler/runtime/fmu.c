@@ -6,9 +6,21 @@
  * from sources and loaded into one process (RTLD_GLOBAL included) cannot bind
  * to each other's functions or tables.  Define FMI2_FUNCTION_PREFIX (e.g.
  * -DFMI2_FUNCTION_PREFIX=PWMDrive_) to prefix the API names, as the FMI 2.0
- * headers specify. */
+ * headers specify.
+ *
+ * GCC unrolls the solver's loops (their trip counts are the model's sizes,
+ * constants here): a fifth fewer instructions in a switched drive's run, for
+ * ~0.5 s more compile time; not the generated model code, where it would
+ * double the compile time of the arm plants. */
 #include "fmi2.c"
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC push_options
+#pragma GCC optimize ("unroll-loops")
+#endif
 #include "solver.c"
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC pop_options
+#endif
 #include "linalg.c"
 #include "nonlinear.c"
 #include "model.c"
