@@ -7,9 +7,12 @@ parameter expressions (a gear ratio), never time-varying ones, so
 ``der(a) = k*der(b)`` holds too.
 """
 
+from collections import defaultdict
+
 import sympy
 
 from .flatmodel import TIME
+from .symbolic import diff
 
 __all__ = ["eliminate_aliases"]
 
@@ -51,39 +54,92 @@ def eliminate_aliases(flat, known):
     """
     variables = {v.symbol: v for v in flat.variables}
     der_of = {x: d for d, x in flat.derivative_of.items()}
-    aliases = {}  # symbol -> expression in remaining symbols
+    aliases = {}  # symbol -> _Alias, its expression in remaining symbols
+    rewriter = _Rewriter()
+    for eq in flat.equations:
+        rewriter.track(eq, "residual")
+    for rel in flat.relations:
+        rewriter.track(rel, "lhs")
+        rewriter.track(rel, "rhs")
     changed = True
     while changed:
         changed = False
         differentiated = {flat.derivative_of[s] for e in flat.equations for s in e.residual.free_symbols
                           if s in flat.derivative_of}
-        for eq in list(flat.equations):
+        removed = set()
+        for eq in flat.equations:
             found = _alias_of(eq.residual, variables, known, der_of, differentiated)
             if found is None:
                 continue
             target, expr = found
-            flat.equations.remove(eq)
+            removed.add(id(eq))
+            rewriter.untrack(eq, "residual")
             _transfer_start(variables[target], expr, variables)
             mapping = {target: expr}
             if target in der_of:
                 mapping[der_of[target]] = _time_derivative(expr, der_of)
-            for other in flat.equations:
-                other.residual = other.residual.xreplace(mapping)
-            for rel in flat.relations:
-                rel.lhs = rel.lhs.xreplace(mapping)
-                rel.rhs = rel.rhs.xreplace(mapping)
-            for k in aliases:
-                aliases[k] = aliases[k].xreplace(mapping)
-            aliases[target] = expr
+            rewriter.substitute(mapping)
+            aliases[target] = _Alias(expr)
+            rewriter.track(aliases[target], "expr")
             if target in differentiated:    # der(target) now reads der() of its representatives
                 differentiated |= {s for s in expr.free_symbols if s in der_of}
             changed = True
-    return [(variables[s], e) for s, e in aliases.items()]
+        flat.equations[:] = [eq for eq in flat.equations if id(eq) not in removed]
+    return [(variables[s], a.expr) for s, a in aliases.items()]
+
+
+class _Alias:
+    """The expression of an eliminated variable, rewritten as later aliases are eliminated."""
+
+    def __init__(self, expr):
+        self.expr = expr
+
+
+class _Rewriter:
+    """The expressions alias elimination rewrites, by the symbols they contain.
+
+    An alias is substituted only into the expressions that contain it (``xreplace``
+    returns the others unchanged): rewriting every equation, relation and earlier
+    alias for each alias found made the pass quadratic in the size of the model.
+    """
+
+    def __init__(self):
+        self._symbols = {}                   # (id, attribute) -> free symbols of its expression
+        self._objects = {}                   # (id, attribute) -> the object holding the expression
+        self._containing = defaultdict(set)  # symbol -> (id, attribute) of the expressions with it
+
+    def track(self, obj, attr):
+        """Rewrite ``obj.<attr>`` from now on."""
+        key = (id(obj), attr)
+        self._objects[key] = obj
+        self._index(key, getattr(obj, attr).free_symbols)
+
+    def untrack(self, obj, attr):
+        """Stop rewriting ``obj.<attr>``."""
+        key = (id(obj), attr)
+        for s in self._symbols.pop(key):
+            self._containing[s].discard(key)
+        del self._objects[key]
+
+    def substitute(self, mapping):
+        """``xreplace(mapping)`` in every tracked expression that contains one of its keys."""
+        for key in set().union(*(self._containing.get(s, ()) for s in mapping)):
+            obj, attr = self._objects[key], key[1]
+            expr = getattr(obj, attr).xreplace(mapping)
+            setattr(obj, attr, expr)
+            for s in self._symbols.pop(key):
+                self._containing[s].discard(key)
+            self._index(key, expr.free_symbols)
+
+    def _index(self, key, symbols):
+        self._symbols[key] = symbols
+        for s in symbols:
+            self._containing[s].add(key)
 
 
 def _time_derivative(expr, der_of):
     # expr is k*b + c with k, c constant in time
-    return sympy.Add(*[sympy.diff(expr, s) * der_of[s]
+    return sympy.Add(*[diff(expr, s) * der_of[s]
                        for s in sorted(expr.free_symbols, key=str) if s in der_of])
 
 
@@ -99,7 +155,7 @@ def _alias_of(residual, variables, known, der_of, differentiated):
     unknowns.sort(key=lambda s: (_keep_score(variables[s], differentiated), s.name))
     coeffs = {}
     for s in unknowns:
-        c = sympy.diff(residual, s)
+        c = diff(residual, s)
         if not c.free_symbols <= known or c == 0:
             return None
         coeffs[s] = c
@@ -135,7 +191,7 @@ def _transfer_start(var, expr, variables):
     rep = variables[syms[0]]
     if rep.fixed:
         return
-    k = sympy.diff(expr, rep.symbol)
+    k = diff(expr, rep.symbol)
     c = expr.subs(rep.symbol, 0)
     rep.start = sympy.simplify((var.start - c) / k)
     rep.fixed = True

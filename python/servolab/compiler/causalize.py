@@ -14,6 +14,7 @@ import sympy
 from ..errors import StructureError
 from .flatmodel import SourceLocation
 from .structure import blt, maximum_matching
+from .symbolic import diff
 
 __all__ = ["Assignment", "LinearSystem", "NonlinearSystem", "causalize"]
 
@@ -126,7 +127,7 @@ def causalize(equations, unknowns):
 
 def _solve_block(eqs, syms):
     residuals = [e.residual for e in eqs]
-    jac = [[sympy.diff(r, s) for s in syms] for r in residuals]
+    jac = [[diff(r, s) for s in syms] for r in residuals]
     symset = set(syms)
     linear = all(not (entry.free_symbols & symset) for row in jac for entry in row)
     if linear:
@@ -202,7 +203,7 @@ def _tear(eqs, syms, jac):
         value_of[syms[j]] = expr.xreplace(value_of)
     torn = [syms[j] for j in tearing]
     residuals = [sympy.expand(eqs[i].residual.xreplace(value_of)) for i in remaining]
-    matrix = [[sympy.diff(r, t) for t in torn] for r in residuals]
+    matrix = [[diff(r, t) for t in torn] for r in residuals]
     rhs = [-r.xreplace({t: 0 for t in torn}) for r in residuals]
     if len(torn) == 1:
         system = Assignment(torn[0], rhs[0] / matrix[0][0], eqs[remaining[0]].location)

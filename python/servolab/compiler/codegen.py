@@ -18,6 +18,7 @@ from ..errors import UnsupportedError
 from .causalize import Assignment, LinearSystem, NonlinearSystem
 from .flatmodel import TIME
 from .model_description import log_categories_c
+from .symbolic import diff
 
 __all__ = ["generate_config_h", "generate_model_c", "split_evaluation", "c_string", "c_comment",
            "when_triggers", "affine_between_events", "time_relations", "TimeInstant", "mode_symbols",
@@ -553,7 +554,7 @@ def _affine_term(expr, varying, held):
             return _affine_term(factors[0], varying, held)
     if isinstance(expr, sympy.Piecewise) and all(c.free_symbols <= held for _, c in expr.args):
         return all(_affine_term(e, varying, held) for e, _ in expr.args)
-    return all(not (sympy.diff(expr, v).free_symbols - held) for v in inside)
+    return all(not (diff(expr, v).free_symbols - held) for v in inside)
 
 
 def mode_symbols(model):
@@ -580,8 +581,10 @@ def mode_symbols(model):
 
     def coefficients(expr):
         expr = sympy.sympify(expr)
+        if not expr.free_symbols & candidates - found:
+            return  # a derivative has no symbols its expression lacks: nothing to find
         for v in expr.free_symbols - held:
-            found.update(sympy.diff(expr, v).free_symbols & candidates)
+            found.update(diff(expr, v).free_symbols & candidates)
 
     for step in list(model.steps) + list(model.alias_steps):
         if isinstance(step, Assignment):

@@ -18,6 +18,7 @@ import sympy
 from ..errors import StructureError, UnsupportedError
 from .flatmodel import TIME, Equation
 from .structure import augment, maximum_matching
+from .symbolic import diff
 
 __all__ = ["reduce_index", "IndexReduced"]
 
@@ -115,14 +116,14 @@ def reduce_index(equations, unknowns, derivative_of, known_in_time, keep_score, 
 
     def differentiate(eq):
         expr = eq.residual
-        out = sympy.diff(expr, TIME)
+        out = diff(expr, TIME)
         for s in sorted(expr.free_symbols, key=lambda s: s.name):
             if s in known_in_time or s == TIME:
                 continue
             if s not in index_of:
                 raise UnsupportedError(
                     f"index reduction needs the derivative of input '{s}' (equation 0 = {expr})", eq.location)
-            part = sympy.diff(expr, s)
+            part = diff(expr, s)
             if part != 0:
                 out += part * (derivative.get(s) or new_derivative(s))
         return Equation(out, eq.location, eq.order + 1)
@@ -249,7 +250,7 @@ def _regular_columns(rows, order, point, rng):
     m = len(rows)
     if m == 0:
         return []
-    jac = [[sympy.diff(r, s) for s in order] for r in rows]
+    jac = [[diff(r, s) for s in order] for r in rows]
     syms = sorted({s for row in jac for e in row for s in e.free_symbols}, key=lambda s: s.name)
     for s in syms:
         # relation values are booleans; everything else a generic real
