@@ -8,6 +8,7 @@ array semantics and scalarized.
 """
 
 import re
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -26,10 +27,35 @@ from .flatmodel import (
 )
 from .limits import check_sources, run_deep
 
-__all__ = ["load_flat_model", "library_path", "RUMOCA_VERSION"]
+__all__ = ["load_flat_model", "library_path", "import_rumoca", "RUMOCA_VERSION"]
 
 #: The rumoca release the adapter was written against (pinned in pyproject.toml).
 RUMOCA_VERSION = "0.10.2"
+
+def import_rumoca():
+    """``import rumoca``, without importing IPython where no IPython shell runs.
+
+    rumoca's import registers a notebook cell magic: it imports IPython to ask
+    for the running shell, which takes a second or two when IPython is
+    installed.  A shell runs only where IPython is imported already, so until
+    then IPython is hidden while rumoca is imported (its import error is what
+    rumoca expects without IPython); in a shell nothing changes.
+
+    Returns
+    -------
+    module
+        The rumoca module.
+    """
+    if "rumoca" not in sys.modules and "IPython" not in sys.modules:
+        sys.modules["IPython"] = None       # makes "from IPython import ..." raise ImportError
+        try:
+            import rumoca
+        finally:
+            del sys.modules["IPython"]
+    import rumoca
+
+    return rumoca
+
 
 _RELATION_OPS = {"greater": ">", "greater_equal": ">=", "less": "<", "less_equal": "<="}
 _SYMPY_RELATIONS = {">": sympy.Gt, ">=": sympy.Ge, "<": sympy.Lt, "<=": sympy.Le}
@@ -607,8 +633,7 @@ def _not_found(path, model, raw):
 
 
 def _compile(path, model):
-    import rumoca
-
+    rumoca = import_rumoca()
     session = rumoca.Session()
     try:
         return session.load(str(path), model=model)

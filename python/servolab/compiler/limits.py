@@ -228,7 +228,9 @@ def run_deep(function, *args):
     """
     if getattr(_DEEP, "active", False):
         return function(*args)
-    import rumoca  # noqa: F401  (its import lowers the recursion limit to 3000: import it first)
+    from .frontend import import_rumoca
+
+    import_rumoca()    # its import lowers the recursion limit to 3000: import it first
 
     outcome = {}
 
