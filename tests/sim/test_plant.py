@@ -106,6 +106,35 @@ def test_initialization_failure_is_an_fmu_error_with_the_log(fmu):
     assert "FMU log" in str(err) and err.time == 0.0
 
 
+def test_failing_statuses_of_the_loop_calls_are_fmu_errors(fmu):
+    """step_to, RealVector.read and write call the FMU directly: a status above
+    fmi2Warning is the FMUError fmpy's wrapper led to (function, status, log, chained
+    FMICallException).  SqrtPlant's der(xs) = sqrt(u) fails for u < 0, and the runtime
+    then refuses every call of the instance."""
+    from fmpy.fmi1 import FMICallException
+
+    with Plant.open(fmu("SqrtPlant")) as plant:
+        outputs, u = plant.real_vector(plant.names("output", "Real")), plant.real_vector(["u"])
+        u.write([-1.0])
+        calls = [("fmi2DoStep", "(step to t = 0.01 s)", lambda: plant.step_to(0.01)),
+                 ("fmi2GetReal", "(fmi2GetReal)", outputs.read),
+                 ("fmi2SetReal", "(setting inputs)", u.write)]
+        for function, what, call in calls:
+            with pytest.raises(FMUError) as info:
+                call()
+            err = info.value
+            assert (err.function, err.status) == (function, 3)
+            assert str(err).startswith(f"{function} failed with status 3 (error) at t = 0 s {what}")
+            assert isinstance(err.__cause__, FMICallException)
+        assert any("der(xs)" in line for line in err.log) and "der(xs)" in str(err)
+
+
+def test_step_to_needs_a_co_simulation_instance(fmu):
+    with Plant(fmu(VOLTAGE), "ModelExchange") as plant:
+        with pytest.raises(ConfigurationError, match="Co-Simulation"):
+            plant.step_to(0.01)
+
+
 def test_extracted_once_per_content(fmu, tmp_path):
     """Two instances and a copy of the file under another name share one extraction;
     a different FMU gets its own."""

@@ -296,10 +296,11 @@ class _Commands:
         self._names = layout.inputs
         real = [n for n in layout.inputs if self._types[n] == "Real"]
         self._whole = [(i, n) for i, n in enumerate(layout.inputs) if self._types[n] != "Real"]
+        self._whole_names = {n for _, n in self._whole}
         self._real = plant.real_vector(real)
-        self._n_real = len(real)
         self.values = np.concatenate([self._real.read(),
                                       [plant.get_value(n) for _, n in self._whole]]).astype(float)
+        self._real_values = self.values[:len(real)]
 
     def update(self, t, command, controller):
         """Take the controller's `command` at `t` into :attr:`values`; False if it is None."""
@@ -311,82 +312,94 @@ class _Commands:
             raise ControllerError(f"the controller returned {command!r} at t = {t:.9g} s;"
                                   f" expected a dict {{input_name: value}}",
                                   time=t, name=type(controller).__name__) from None
+        # one loop without calls per item: it runs for every input at every sample
+        index, values, whole = self._index, self.values, self._whole_names
         for name, value in items:
-            i = self._position(t, name)
-            self.values[i] = self._checked(t, name, value)
+            i = index.get(name)
+            if i is None:
+                raise self._unknown(t, name)
+            try:
+                value = float(value)
+            except (TypeError, ValueError):
+                raise ControllerError(f"the controller returned {value!r} for input {name!r} "
+                                      f"at t = {t:.9g} s (not a number)", time=t,
+                                      name=name) from None
+            if not math.isfinite(value) or name in whole:
+                self._check(t, name, value)
+            values[i] = value
         return True
 
-    def _position(self, t, name):
-        i = self._index.get(name)
-        if i is None:
-            raise ControllerError(f"the controller returned unknown input {name!r} at "
-                                  f"t = {t:.9g} s (inputs of {self._model_name}: "
-                                  f"{', '.join(self._names) or 'none'})", time=t, name=name)
-        return i
+    def _unknown(self, t, name):
+        return ControllerError(f"the controller returned unknown input {name!r} at "
+                               f"t = {t:.9g} s (inputs of {self._model_name}: "
+                               f"{', '.join(self._names) or 'none'})", time=t, name=name)
 
-    def _checked(self, t, name, value):
-        try:
-            value = float(value)
-        except (TypeError, ValueError):
-            raise ControllerError(f"the controller returned {value!r} for input {name!r} at "
-                                  f"t = {t:.9g} s (not a number)", time=t, name=name) from None
+    def _check(self, t, name, value):
+        """Raise the ControllerError of a non-finite `value`, or one that does not fit
+        the type of an Integer or Boolean input."""
         if not math.isfinite(value):
             raise ControllerError(f"the controller returned {value} for input {name!r} at "
                                   f"t = {t:.9g} s", time=t, name=name)
-        if self._types[name] != "Real":
-            try:
-                self._plant.typed(name, value)
-            except ConfigurationError as exc:
-                raise ControllerError(f"the controller returned {value} for the "
-                                      f"{self._types[name]} input {name!r} at t = {t:.9g} s: "
-                                      f"{exc}", time=t, name=name) from None
-        return value
+        try:
+            self._plant.typed(name, value)
+        except ConfigurationError as exc:
+            raise ControllerError(f"the controller returned {value} for the "
+                                  f"{self._types[name]} input {name!r} at t = {t:.9g} s: "
+                                  f"{exc}", time=t, name=name) from None
 
     def apply(self):
         """The held values become the FMU's inputs."""
-        if self._n_real:
-            self._real.write(self.values[:self._n_real])
+        self._real.write(self._real_values)
         for i, name in self._whole:
             self._plant.set(name, self.values[i])
 
 
 class _Recorder:
-    """The samples (one row per t_k) and the fine trace (FMPy's ``Recorder``)."""
+    """The samples (one row per t_k) and the fine trace (FMPy's ``Recorder``).
 
-    def __init__(self, layout, times, settings):
+    The loop fills :attr:`trace` row by row, the sensor outputs and :attr:`commanded`
+    of the samples at each t_k; the FMU outputs of the samples, the trace rows of
+    the sampling instants, are copied once in :meth:`result`.
+    """
+
+    def __init__(self, layout, times, is_sample, settings):
         self._layout = layout
         self.trace = np.empty((len(times), len(layout.trace_names) + 1))
         self.trace[:, 0] = times
         self.samples = np.empty((settings.n_samples,
                                  1 + len(layout.measured) + len(layout.inputs)))
         self.samples[:, 0] = np.arange(settings.n_samples) * settings.sample_period
+        self.commanded = self.samples[:, 1 + len(layout.measured):]
+        self._is_sample = is_sample
+        self._outputs = layout.outputs
         self._n_out = len(layout.outputs)
-        self._col_cmd = 1 + len(layout.measured)
         self._last_sample_point = 0
 
     def measure(self, k, p, t, plant_values, sensors):
-        """Row k of the samples at trace point p: FMU outputs, then sensor outputs; returns y."""
-        values = plant_values[:self._n_out].tolist()
-        y = dict(zip(self._layout.outputs, values))
-        row = self.samples[k]
-        row[1:1 + self._n_out] = values
+        """y at t_k, trace point p: the FMU outputs, then the sensor outputs (also put
+        into row k of the samples)."""
+        # zip stops at the outputs, the first trace names; a fresh dict per sample,
+        # as a controller may keep the one it was given
+        y = dict(zip(self._outputs, plant_values.tolist()))
         if sensors:
-            first = self._last_sample_point + (k > 0)
-            j = 1 + self._n_out
-            for s, col in zip(sensors, self._layout.sensor_columns):
-                s.observe(self.trace[first:p + 1, 0], self.trace[first:p + 1, col])
-                measurement = s.measure(t)
-                for name in s.outputs:
-                    y[name] = row[j] = measurement[name]
-                    j += 1
-            self._last_sample_point = p
+            self._sense(k, p, t, sensors, y)
         return y
 
-    def commanded(self, k, values):
-        self.samples[k, self._col_cmd:] = values
+    def _sense(self, k, p, t, sensors, y):
+        row = self.samples[k]
+        first = self._last_sample_point + (k > 0)
+        j = 1 + self._n_out
+        for s, col in zip(sensors, self._layout.sensor_columns):
+            s.observe(self.trace[first:p + 1, 0], self.trace[first:p + 1, col])
+            measurement = s.measure(t)
+            for name in s.outputs:
+                y[name] = row[j] = measurement[name]
+                j += 1
+        self._last_sample_point = p
 
     def result(self, settings, log):
         layout = self._layout
+        self.samples[:, 1:1 + self._n_out] = self.trace[self._is_sample, 1:1 + self._n_out]
         s_dtype = np.dtype([(n, np.float64) for n in ["time"] + layout.measured + layout.inputs])
         t_dtype = np.dtype([(n, np.float64) for n in ["time"] + layout.trace_names])
         return CosimResult(self.samples.view(s_dtype).reshape(-1),
@@ -395,13 +408,10 @@ class _Recorder:
                            settings.stop_time, layout.measured, layout.inputs, log=list(log))
 
 
-def _call_controller(controller, t, y):
-    try:
-        return controller(t, y)
-    except Exception as exc:
-        raise ControllerError(f"the controller {type(controller).__name__} raised "
-                              f"{type(exc).__name__} at t = {t:.9g} s: {exc}",
-                              time=t, name=type(controller).__name__) from exc
+def _controller_error(controller, t, exc):
+    return ControllerError(f"the controller {type(controller).__name__} raised "
+                           f"{type(exc).__name__} at t = {t:.9g} s: {exc}",
+                           time=t, name=type(controller).__name__)
 
 
 def _plant_for(fmu):
@@ -505,31 +515,38 @@ def _run(plant, controller, settings, sensors, start_values):
     plant.initialize(start_values, tolerance=settings.tolerance)
     trace = plant.real_vector(layout.trace_names)
     commands = _Commands(plant, layout, plant.model_name)
-    recorder = _Recorder(layout, times, settings)
-    recorder.trace[0, 1:] = trace.read()
+    recorder = _Recorder(layout, times, is_sample, settings)
+    rows, commanded = recorder.trace, recorder.commanded
+    rows[0, 1:] = trace.read()
+    # bound once: the loop runs per trace point, the plant's step is often the cheaper part
+    step_to, read, measure, update = plant.step_to, trace.read, recorder.measure, commands.update
     immediate = settings.delay == 0.0
     pending = False         # a command waits for its apply instant
     k = 0
     for p, (t, sample, apply) in enumerate(zip(times.tolist(), is_sample.tolist(),
                                                is_apply.tolist())):
         if p:
-            plant.step_to(t)
-            recorder.trace[p, 1:] = trace.read()
+            step_to(t)
+            rows[p, 1:] = read()
         if apply and pending and not sample:
             commands.apply()
             pending = False
         if not sample:
             continue
-        y = recorder.measure(k, p, t, trace.values, sensors)
+        y = measure(k, p, t, trace.values, sensors)
         if pending:     # delay == Ts: the previous command takes effect now
             commands.apply()
             pending = False
-        if commands.update(t, _call_controller(controller, t, y), controller):
+        try:
+            command = controller(t, y)
+        except Exception as exc:
+            raise _controller_error(controller, t, exc) from exc
+        if update(t, command, controller):
             if immediate:
                 commands.apply()
             else:
                 pending = True
-        recorder.commanded(k, commands.values)
+        commanded[k] = commands.values
         k += 1
     if k != settings.n_samples:  # pragma: no cover - grid construction guarantees it
         raise CosimulationError(f"internal error: {k} of {settings.n_samples} sampling "

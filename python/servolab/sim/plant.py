@@ -58,6 +58,7 @@ __all__ = ["Plant", "VariableInfo", "RealVector", "LOG_LINES"]
 LOG_LINES = 200
 
 _STATUS = ("OK", "WARNING", "DISCARD", "ERROR", "FATAL", "PENDING")
+_WARNING = 1    # fmi2Warning: a status above it fails the call (fmpy's rule, kept)
 _INT_MIN, _INT_MAX = -2**31, 2**31 - 1
 _MAX_EVENT_ITERATIONS = 100
 
@@ -305,6 +306,28 @@ def _fmu_error(exc, t, log, what):
     return FMUError(head + body, time=t, function=function, status=status, log=log)
 
 
+def _raw_function(dll, name, *argtypes):
+    """A new ctypes function object for the FMI function `name` of the library `dll`.
+
+    The co-simulation loop calls these, not fmpy's wrappers, which cost more than a
+    small FMU's step (a dict look-up, a call-logger test and a status test in
+    Python per call).  Plant never sets fmpy's ``fmiCallLogger``, so no logging is
+    bypassed; the caller tests the returned fmi2Status as fmpy does (see
+    :data:`_WARNING`).  Without `argtypes` the arguments must be ctypes objects of
+    the parameters' types, passed unconverted (converting costs as much as the call).
+    """
+    function = dll[name]        # a new object: fmpy's own, dll.<name>, keeps its argtypes
+    function.restype = ctypes.c_int
+    if argtypes:
+        function.argtypes = argtypes
+    return function
+
+
+def _not_cosimulation(*args):
+    raise ConfigurationError("step_to needs a Co-Simulation instance; this Plant is "
+                             "Model Exchange", name="interface")
+
+
 # ---- typed values ----------------------------------------------------------------------
 
 def _typed(info, value):
@@ -362,18 +385,20 @@ class RealVector:
                                          name=info.name)
         self.names = tuple(names)
         self._plant = plant
+        self._get, self._set = plant._get_real, plant._set_real
         self._n = len(infos)
         self._vr = (fmi2ValueReference * self._n)(*[i.value_reference for i in infos])
         self._buf = (fmi2Real * self._n)()
+        # the arguments of fmi2GetReal and fmi2SetReal, as they are passed (see _raw_function)
+        self._args = (plant._handle, self._vr, ctypes.c_size_t(self._n), self._buf)
         self.values = np.ctypeslib.as_array(self._buf) if self._n else np.zeros(0)
 
     def read(self) -> np.ndarray:
         """Fill :attr:`values` from the FMU and return it (the same array each time)."""
         if self._n:
-            try:
-                self._plant._fmu.fmi2GetReal(self._plant._component, self._vr, self._n, self._buf)
-            except Exception as exc:
-                raise self._plant.error(exc, " (fmi2GetReal)") from exc
+            status = self._get(*self._args)
+            if status > _WARNING:
+                self._plant._fail("fmi2GetReal", status, " (fmi2GetReal)")
         return self.values
 
     def write(self, values: Iterable[float] | None = None) -> None:
@@ -387,10 +412,9 @@ class RealVector:
         if values is not None:
             self.values[:] = values
         if self._n:
-            try:
-                self._plant._fmu.fmi2SetReal(self._plant._component, self._vr, self._n, self._buf)
-            except Exception as exc:
-                raise self._plant.error(exc, " (setting inputs)") from exc
+            status = self._set(*self._args)
+            if status > _WARNING:
+                self._plant._fail("fmi2SetReal", status, " (setting inputs)")
 
 
 # ---- the plant -------------------------------------------------------------------------
@@ -468,7 +492,13 @@ class Plant:
         self._instantiated = self._initialized = False
         self._call("instantiation", self._fmu.instantiate, callbacks=self._logger.callbacks)
         self._instantiated = True
-        self._component = self._fmu.component
+        self._handle = ctypes.c_void_p(self._fmu.component)   # fmi2Component, for the raw calls
+        dll = self._fmu.dll
+        self._get_real = _raw_function(dll, "fmi2GetReal")
+        self._set_real = _raw_function(dll, "fmi2SetReal")
+        self._do_step = (_raw_function(dll, "fmi2DoStep", ctypes.c_void_p, ctypes.c_double,
+                                       ctypes.c_double, ctypes.c_int)
+                         if interface == "CoSimulation" else _not_cosimulation)
 
     @classmethod
     def open(cls, fmu: str | os.PathLike, start_values: Mapping[str, Any] | None = None, *,
@@ -757,12 +787,13 @@ class Plant:
         ------
         FMUError
             The step failed (the message names the time and includes the log).
+        ConfigurationError
+            A Model Exchange instance.
         """
         if t > self.time:
-            try:
-                self._fmu.fmi2DoStep(self._component, self.time, t - self.time, 1)
-            except Exception as exc:
-                raise self.error(exc, f" (step to t = {t:.9g} s)") from exc
+            status = self._do_step(self._handle, self.time, t - self.time, 1)
+            if status > _WARNING:
+                self._fail("fmi2DoStep", status, f" (step to t = {t:.9g} s)")
             self.time = t
 
     def sample(self, times: Iterable[float], names: Sequence[str]) -> np.ndarray:
@@ -928,6 +959,14 @@ class Plant:
         FMUError
         """
         return _fmu_error(exc, self.time, self.log, what)
+
+    def _fail(self, function, status, what):
+        """Raise the FMUError of an FMI call that returned a failing `status`: the one
+        (chained to the same FMICallException) that fmpy's wrapper led to."""
+        from fmpy.fmi1 import FMICallException
+
+        exc = FMICallException(function=function, status=status)
+        raise self.error(exc, what) from exc
 
     def _call(self, what, function, *args, **kwargs):
         try:
