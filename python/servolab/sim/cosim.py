@@ -516,8 +516,8 @@ def _run(plant, controller, settings, sensors, start_values):
     trace = plant.real_vector(layout.trace_names)
     commands = _Commands(plant, layout, plant.model_name)
     recorder = _Recorder(layout, times, is_sample, settings)
-    rows, commanded = recorder.trace, recorder.commanded
-    rows[0, 1:] = trace.read()
+    rows, commanded = recorder.trace[:, 1:], recorder.commanded    # rows[p] = trace[p, 1:]
+    rows[0] = trace.read()
     # bound once: the loop runs per trace point, the plant's step is often the cheaper part
     step_to, read, measure, update = plant.step_to, trace.read, recorder.measure, commands.update
     immediate = settings.delay == 0.0
@@ -527,7 +527,7 @@ def _run(plant, controller, settings, sensors, start_values):
                                                is_apply.tolist())):
         if p:
             step_to(t)
-            rows[p, 1:] = read()
+            rows[p] = read()
         if apply and pending and not sample:
             commands.apply()
             pending = False
