@@ -35,6 +35,18 @@ def test_exponential_solver_is_exact_for_affine_models(tmp_path):
                                rtol=1e-9, atol=1e-12)
 
 
+def test_exponential_solver_is_exact_over_long_stiff_steps(tmp_path):
+    """|J h| up to 3000: the phi_k(hJ) matrices by scaling and modified squaring (up to 13
+    doublings) keep the solution exact, the ramp's df/dt included."""
+    fmu = servolab.build_fmu(MODELS / "RampRC.mo", "RampRC", tmp_path)
+    for tau in (2e-3, 1e-4, 1e-5):
+        result = simulate_fmu(str(fmu), fmi_type="CoSimulation", stop_time=0.09,
+                              output_interval=0.03, relative_tolerance=1e-2,
+                              start_values={"tau": tau, "t_off": 0.045}, output=["y"])
+        np.testing.assert_allclose(result["y"], ramp_rc(result["time"], tau=tau, t_off=0.045),
+                                   rtol=1e-11, atol=1e-13)
+
+
 def exponential_nonlinear(t, k=1e4):
     """ExponentialNonlinear integrated by scipy (Radau, rtol 1e-12)."""
     from scipy.integrate import solve_ivp
