@@ -373,3 +373,27 @@ def test_linearize_on_a_rejected_fmu_leaves_no_directory(fmu, tmp_path, monkeypa
     with pytest.raises(AnalysisError, match=message):
         linearize(bad, ["u"], ["w_l"])
     assert list(tmp.iterdir()) == []
+
+
+@pytest.mark.parametrize("data", [b"[[fmu]\nmodel = 'x'\n", b"\xff\xfe not text"])
+def test_manifest_not_toml_names_the_file(tmp_path, data):
+    manifest = tmp_path / "manifest.toml"
+    manifest.write_bytes(data)
+    with pytest.raises(ModelError, match=r"manifest\.toml: (TOML syntax error in the manifest: .*line 1"
+                                          r"|cannot read the manifest: .*utf-8)"):
+        servolab.build_all(manifest)
+
+
+def test_cli_output_into_a_closed_pipe_is_no_traceback():
+    """`servolab ... | head`: the reader stops; the command exits 141 without a traceback."""
+    script = ("import sys\nfrom servolab import cli\n"
+              "class Closed:\n"
+              "    def write(self, text): raise BrokenPipeError(32, 'Broken pipe')\n"
+              "    def flush(self): pass\n"
+              "    def fileno(self): return 1\n"
+              "sys.stdout = Closed()\n"
+              "sys.exit(cli.main(['regress', '--only', 'TwoLinkArm_free_swing']))\n")
+    run = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
+                         cwd=Path(__file__).resolve().parents[1], timeout=120)
+    assert run.returncode == 141, run.stderr
+    assert "Traceback" not in run.stderr

@@ -138,7 +138,7 @@ signals = ["y"]
     (lambda s: s.replace('signals = ["y"]', ""), r":3 \(case 'a'\): signals is required"),
     (lambda s: s.replace("stop_time = 1.0", "stop_time = -1"), r"case 'a'\): stop_time must be > 0"),
     (lambda s: s + s, r":10: case 'a' is already defined at line 3"),
-    (lambda s: s.replace("stop_time = 1.0", "stop_time = = 1"), r"invalid TOML.*line 5"),
+    (lambda s: s.replace("stop_time = 1.0", "stop_time = = 1"), r"TOML syntax error.*line 5"),
     (lambda s: s.replace('signals = ["y"]', 'signals = { y = { rell = 1 } }'),
      r"signal 'y': unknown key\(s\) \['rell'\]"),
     (lambda s: s + '[case.controller]\nkp = 1\n', r"controller.type is required"),

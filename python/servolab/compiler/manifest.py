@@ -11,11 +11,11 @@ An FMU is rebuilt only when its inputs changed: the Modelica sources under
 of those inputs is stored in the FMU (``resources/build-inputs.txt``).
 """
 
-import tomllib
 import zipfile
 from pathlib import Path
 
 from ..errors import ModelError
+from ..tomlfile import read_toml
 from .packaging import build_fmu, inputs_digest, model_identifier
 
 __all__ = ["build_all", "find_manifest", "read_manifest", "BuildTarget"]
@@ -89,13 +89,11 @@ def read_manifest(manifest):
     Raises
     ------
     ModelError
-        For invalid TOML, an entry without ``model`` or ``path``, or no entries.
+        For a file that cannot be read or is not valid TOML, an entry without
+        ``model`` or ``path``, or no entries.
     """
     manifest = Path(manifest)
-    try:
-        data = tomllib.loads(manifest.read_text())
-    except tomllib.TOMLDecodeError as exc:
-        raise ModelError(f"invalid manifest: {exc}", manifest) from None
+    _, data = read_toml(manifest, "manifest", lambda path, message: ModelError(message, path))
     targets = []
     for k, entry in enumerate(data.get("fmu", []), 1):
         if not isinstance(entry, dict) or "model" not in entry or "path" not in entry:

@@ -53,7 +53,6 @@ import math
 import os
 import re
 import time as _time
-import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -61,6 +60,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import ConfigurationError, ServoLabError
+from ..tomlfile import read_toml
 from .compare import Tolerance, compare
 from .references import file_sha256, read_reference
 
@@ -340,15 +340,7 @@ def load_cases(path: str | os.PathLike, only=None) -> list[Case]:
         the case.
     """
     path = Path(path).resolve()
-    try:
-        text = path.read_text()
-    except OSError as exc:
-        raise ConfigurationError(f"{path}: cannot read the cases file: {exc.strerror}",
-                                 name=str(path)) from None
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigurationError(f"{path}: invalid TOML: {exc}", name=str(path)) from None
+    text, data = read_toml(path, "cases file")
     unknown = set(data) - {"manifest", "case"}
     if unknown:
         raise ConfigurationError(f"{path}: unknown top-level key(s) {sorted(unknown)} "

@@ -63,12 +63,12 @@ from __future__ import annotations
 import importlib
 import os
 import re
-import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 from ..errors import ConfigurationError
+from ..tomlfile import read_toml
 from . import cases, samplers
 
 __all__ = ["SweepSpec", "load_spec", "METRICS"]
@@ -287,15 +287,7 @@ def load_spec(path: str | os.PathLike) -> SweepSpec:
         axis names the case does not know (naming them and their line).
     """
     path = Path(path)
-    try:
-        text = path.read_text()
-    except OSError as exc:
-        raise ConfigurationError(f"{path}: cannot read the sweep file: {exc.strerror}",
-                                 name=str(path)) from exc
-    try:
-        doc = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigurationError(f"{path}: TOML syntax error: {exc}", name=str(path)) from exc
+    text, doc = read_toml(path, "sweep file")
     where = _Where(path, text)
     unknown = set(doc) - _TABLES
     if unknown:
