@@ -285,6 +285,22 @@ def encoder_feedback(names: Sequence[str] = ("enc1", "enc2"),
                          1.0 / _per_joint("gear_ratio", gear_ratio, positive=True), q0)
 
 
+def _recorded(attribute, doc):
+    """A property of what the last call recorded: the float fast path keeps it pending
+    and the arrays are made (``_materialize``) when it is read or replaced."""
+    def get(self):
+        if self._pending is not None:
+            self._materialize()
+        return getattr(self, attribute)
+
+    def set(self, value):
+        if self._pending is not None:
+            self._materialize()
+        setattr(self, attribute, value)
+
+    return property(get, set, doc=doc)
+
+
 class JointController:
     """Base of the arm controllers: feedback, reference, torque limits, command names.
 
@@ -384,57 +400,14 @@ class JointController:
             reference = TrajectorySample(*(np.array(reference[i:i + 2]) for i in (0, 2, 4)))
         self._last_reference, self._last_torque = reference, np.array([tau1, tau2])
 
-    @property
-    def last_position(self) -> np.ndarray | None:
-        """Joint angles [rad] read at the last call, shape (2,); None before."""
-        if self._pending is not None:
-            self._materialize()
-        return self._last_position
-
-    @last_position.setter
-    def last_position(self, value):
-        if self._pending is not None:
-            self._materialize()
-        self._last_position = value
-
-    @property
-    def last_velocity(self) -> np.ndarray | None:
-        """Joint speeds [rad/s] read at the last call, shape (2,); None before."""
-        if self._pending is not None:
-            self._materialize()
-        return self._last_velocity
-
-    @last_velocity.setter
-    def last_velocity(self, value):
-        if self._pending is not None:
-            self._materialize()
-        self._last_velocity = value
-
-    @property
-    def last_reference(self) -> TrajectorySample | None:
-        """The reference sample of the last call; None before."""
-        if self._pending is not None:
-            self._materialize()
-        return self._last_reference
-
-    @last_reference.setter
-    def last_reference(self, value):
-        if self._pending is not None:
-            self._materialize()
-        self._last_reference = value
-
-    @property
-    def last_torque(self) -> np.ndarray | None:
-        """The command of the last call after saturation, shape (2,); None before."""
-        if self._pending is not None:
-            self._materialize()
-        return self._last_torque
-
-    @last_torque.setter
-    def last_torque(self, value):
-        if self._pending is not None:
-            self._materialize()
-        self._last_torque = value
+    last_position = _recorded("_last_position",
+                              "Joint angles [rad] read at the last call, shape (2,); None before.")
+    last_velocity = _recorded("_last_velocity",
+                              "Joint speeds [rad/s] read at the last call, shape (2,); None before.")
+    last_reference = _recorded("_last_reference",
+                               "The reference sample of the last call; None before.")
+    last_torque = _recorded("_last_torque",
+                            "The command of the last call after saturation, shape (2,); None before.")
 
     def torque(self, t: float, q: np.ndarray, qd: np.ndarray,
                reference: TrajectorySample) -> np.ndarray:
