@@ -5,7 +5,9 @@ y_u = u, y_v = v): with piecewise-constant commands the exact answer is a
 piecewise-linear integral written out here by hand.
 """
 
+import fractions
 import math
+import types
 
 import numpy as np
 import pytest
@@ -235,6 +237,41 @@ def test_controller_without_reset_and_plain_function(integrator):
     ctl.sample_period = TS
     res = cosimulate(integrator, ctl, stop_time=0.02)
     assert res.samples["x"][-1] == pytest.approx(0.02, rel=1e-9)
+
+
+@pytest.mark.parametrize("value", [2.0, 2, True, np.float64(2.0), np.int64(2), np.float32(2.0),
+                                   "2", fractions.Fraction(5, 2), 2**80])
+def test_command_values_of_any_number_type(integrator, value):
+    """The loop takes plain floats and ints itself and every other kind through float(),
+    with the same result as the float."""
+    def ctl(t, y):
+        return {"u": value}
+    ctl.sample_period = TS
+    res = cosimulate(integrator, ctl, stop_time=0.02)
+    assert res.samples["x"][-1] == pytest.approx(float(value) * 0.02, rel=1e-9)
+    assert set(res.samples["u"]) == {float(value)}
+
+
+def test_command_mapping_that_is_not_a_dict(integrator):
+    def ctl(t, y):
+        return types.MappingProxyType({"u": 1.0, "v": 3.0})
+    ctl.sample_period = TS
+    res = cosimulate(integrator, ctl, stop_time=0.02)
+    assert res.samples["x"][-1] == pytest.approx(0.02, rel=1e-9)
+    assert set(res.trace["y_v"][1:]) == {3.0}
+
+
+def test_measurements_are_a_fresh_dict_per_sample(integrator):
+    kept = []
+
+    def ctl(t, y):
+        kept.append(y)
+        y["x"] = -1.0                       # the controller's own copy: changes nothing
+        return {"u": 1.0}
+    ctl.sample_period = TS
+    res = cosimulate(integrator, ctl, stop_time=0.01)
+    assert len({id(y) for y in kept}) == len(kept) == len(res.samples)
+    np.testing.assert_allclose(res.samples["x"], res.samples["time"], rtol=1e-9, atol=1e-15)
 
 
 # ---- errors -------------------------------------------------------------------

@@ -32,6 +32,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import ConfigurationError, ControllerError, CosimulationError
+from . import _loop
 from .plant import Plant
 
 __all__ = ["cosimulate", "CosimResult", "MAX_TRACE_POINTS"]
@@ -285,22 +286,25 @@ class _Commands:
     """The commanded input values (FMPy's ``Input``): checked, held, applied to the plant.
 
     ``values`` holds the latest command per input (start values until the
-    controller returns one), Real inputs first.
+    controller returns one), Real inputs first: the first ``n_real`` (those of
+    ``real_vector``); ``index`` maps an input name to its position there, and
+    ``has_whole`` tells whether there are Integer or Boolean inputs.
     """
 
     def __init__(self, plant, layout, model_name):
         self._plant = plant
         self._types = layout.input_types
-        self._index = {n: i for i, n in enumerate(layout.inputs)}
+        self.index = {n: i for i, n in enumerate(layout.inputs)}
         self._model_name = model_name
         self._names = layout.inputs
         real = [n for n in layout.inputs if self._types[n] == "Real"]
         self._whole = [(i, n) for i, n in enumerate(layout.inputs) if self._types[n] != "Real"]
         self._whole_names = {n for _, n in self._whole}
-        self._real = plant.real_vector(real)
-        self.values = np.concatenate([self._real.read(),
+        self.real_vector = plant.real_vector(real)
+        self.values = np.concatenate([self.real_vector.read(),
                                       [plant.get_value(n) for _, n in self._whole]]).astype(float)
         self._real_values = self.values[:len(real)]
+        self.n_real, self.has_whole = len(real), bool(self._whole)
 
     def update(self, t, command, controller):
         """Take the controller's `command` at `t` into :attr:`values`; False if it is None."""
@@ -313,7 +317,7 @@ class _Commands:
                                   f" expected a dict {{input_name: value}}",
                                   time=t, name=type(controller).__name__) from None
         # one loop without calls per item: it runs for every input at every sample
-        index, values, whole = self._index, self.values, self._whole_names
+        index, values, whole = self.index, self.values, self._whole_names
         for name, value in items:
             i = index.get(name)
             if i is None:
@@ -349,7 +353,11 @@ class _Commands:
 
     def apply(self):
         """The held values become the FMU's inputs."""
-        self._real.write(self._real_values)
+        self.real_vector.write(self._real_values)
+        self.apply_whole()
+
+    def apply_whole(self):
+        """The held values of the Integer and Boolean inputs become the FMU's."""
         for i, name in self._whole:
             self._plant.set(name, self.values[i])
 
@@ -357,9 +365,9 @@ class _Commands:
 class _Recorder:
     """The samples (one row per t_k) and the fine trace (FMPy's ``Recorder``).
 
-    The loop fills :attr:`trace` row by row, the sensor outputs and :attr:`commanded`
-    of the samples at each t_k; the FMU outputs of the samples, the trace rows of
-    the sampling instants, are copied once in :meth:`result`.
+    The loop fills :attr:`trace` row by row, the sensor outputs (:meth:`sense`) and
+    :attr:`commanded` of the samples at each t_k; the FMU outputs of the samples, the
+    trace rows of the sampling instants, are copied once in :meth:`result`.
     """
 
     def __init__(self, layout, times, is_sample, settings):
@@ -371,21 +379,12 @@ class _Recorder:
         self.samples[:, 0] = np.arange(settings.n_samples) * settings.sample_period
         self.commanded = self.samples[:, 1 + len(layout.measured):]
         self._is_sample = is_sample
-        self._outputs = layout.outputs
         self._n_out = len(layout.outputs)
         self._last_sample_point = 0
 
-    def measure(self, k, p, t, plant_values, sensors):
-        """y at t_k, trace point p: the FMU outputs, then the sensor outputs (also put
-        into row k of the samples)."""
-        # zip stops at the outputs, the first trace names; a fresh dict per sample,
-        # as a controller may keep the one it was given
-        y = dict(zip(self._outputs, plant_values.tolist()))
-        if sensors:
-            self._sense(k, p, t, sensors, y)
-        return y
-
-    def _sense(self, k, p, t, sensors, y):
+    def sense(self, k, p, t, sensors, y):
+        """Let the sensors observe the trace up to point p (sampling instant t_k) and put
+        their outputs into `y` and row k of the samples."""
         row = self.samples[k]
         first = self._last_sample_point + (k > 0)
         j = 1 + self._n_out
@@ -502,9 +501,37 @@ def cosimulate(fmu, controller, stop_time=0.5, start_values=None, sensors=(), de
         return _run(plant, controller, settings, sensors, start_values)
 
 
+def _raise_controller_error(controller, t, exc):
+    raise _controller_error(controller, t, exc) from exc
+
+
+#: The message suffix of a failing FMI call in the loop, by function.
+_FAILED_CALL = {"fmi2DoStep": " (step to t = {t:.9g} s)", "fmi2GetReal": " (fmi2GetReal)",
+                "fmi2SetReal": " (setting inputs)"}
+
+
+def _ports(plant, trace, commands, rows):
+    """How the C loop reaches `plant`: the FMI functions of a Co-Simulation :class:`Plant`
+    (with the Python fallbacks unused), or the Python methods of anything else."""
+    def fail(function, status, t):
+        plant._fail(function, status, _FAILED_CALL[function].format(t=t))
+
+    def read_row(p):
+        rows[p] = trace.read()
+
+    if isinstance(plant, Plant):
+        return (plant._raw_ports(trace, commands.real_vector), plant.step_to, read_row,
+                commands.apply, commands.apply_whole if commands.has_whole else None, fail)
+    return None, plant.step_to, read_row, commands.apply, None, fail
+
+
 def _run(plant, controller, settings, sensors, start_values):
     """The master loop of :func:`cosimulate` on an open `plant` (a :class:`Plant`, or
-    anything with its interface: the system of :mod:`servolab.sim.system`)."""
+    anything with its interface: the system of :mod:`servolab.sim.system`).
+
+    The loop over the trace points is C (``_loop.c``): per point a step and a read, per
+    sampling instant the measurements, the sensors, the controller and its command, in the
+    order the module docstring gives."""
     times, is_sample, is_apply = _time_grid(settings.n_samples, settings.sample_period,
                                             settings.delay, settings.stop_time,
                                             settings.output_interval)
@@ -516,39 +543,19 @@ def _run(plant, controller, settings, sensors, start_values):
     trace = plant.real_vector(layout.trace_names)
     commands = _Commands(plant, layout, plant.model_name)
     recorder = _Recorder(layout, times, is_sample, settings)
-    rows, commanded = recorder.trace[:, 1:], recorder.commanded    # rows[p] = trace[p, 1:]
+    rows, commanded, values = recorder.trace[:, 1:], recorder.commanded, commands.values
     rows[0] = trace.read()
-    # bound once: the loop runs per trace point, the plant's step is often the cheaper part
-    step_to, read, measure, update = plant.step_to, trace.read, recorder.measure, commands.update
-    immediate = settings.delay == 0.0
-    pending = False         # a command waits for its apply instant
-    k = 0
-    for p, (t, sample, apply) in enumerate(zip(times.tolist(), is_sample.tolist(),
-                                               is_apply.tolist())):
-        if p:
-            step_to(t)
-            rows[p] = read()
-        if apply and pending and not sample:
-            commands.apply()
-            pending = False
-        if not sample:
-            continue
-        y = measure(k, p, t, trace.values, sensors)
-        if pending:     # delay == Ts: the previous command takes effect now
-            commands.apply()
-            pending = False
-        try:
-            command = controller(t, y)
-        except Exception as exc:
-            raise _controller_error(controller, t, exc) from exc
-        if update(t, command, controller):
-            if immediate:
-                commands.apply()
-            else:
-                pending = True
-        commanded[k] = commands.values
-        k += 1
+    flags = (is_sample.astype(np.uint8) | (is_apply.astype(np.uint8) << 1))
+    sense = (None if not sensors else
+             lambda k, p, t, y: recorder.sense(k, p, t, sensors, y))
+    k = _loop.run(times.ctypes.data, flags.ctypes.data, len(times),
+                  recorder.trace.ctypes.data, recorder.trace.strides[0],
+                  commanded.ctypes.data, commanded.strides[0], values.ctypes.data, len(values),
+                  tuple(layout.outputs), *_ports(plant, trace, commands, rows),
+                  controller, commands.update, commands.index, commands.n_real, sense,
+                  lambda t, exc: _raise_controller_error(controller, t, exc),
+                  settings.delay == 0.0, plant)
     if k != settings.n_samples:  # pragma: no cover - grid construction guarantees it
         raise CosimulationError(f"internal error: {k} of {settings.n_samples} sampling "
-                                f"instants run", time=t)
+                                f"instants run", time=float(times[-1]))
     return recorder.result(settings, plant.log)

@@ -393,6 +393,11 @@ class RealVector:
         self._args = (plant._handle, self._vr, ctypes.c_size_t(self._n), self._buf)
         self.values = np.ctypeslib.as_array(self._buf) if self._n else np.zeros(0)
 
+    @property
+    def _raw_references(self) -> tuple[int, int]:
+        """The address of the value-reference array and its length (for the C loop)."""
+        return ctypes.addressof(self._vr), self._n
+
     def read(self) -> np.ndarray:
         """Fill :attr:`values` from the FMU and return it (the same array each time)."""
         if self._n:
@@ -795,6 +800,35 @@ class Plant:
             if status > _WARNING:
                 self._fail("fmi2DoStep", status, f" (step to t = {t:.9g} s)")
             self.time = t
+
+    def _raw_ports(self, outputs: RealVector, inputs: RealVector) -> tuple[int, ...]:
+        """The addresses the C co-simulation loop calls this instance with.
+
+        Parameters
+        ----------
+        outputs, inputs : RealVector
+            The variables it reads after each step and sets as inputs.
+
+        Returns
+        -------
+        tuple of int
+            The fmi2Component, fmi2DoStep, fmi2GetReal, fmi2SetReal, then the value
+            references and number of `outputs` and of `inputs`.  Valid while the
+            instance and the vectors are.
+
+        Raises
+        ------
+        ConfigurationError
+            A Model Exchange instance.
+        """
+        if self.interface != "CoSimulation":
+            _not_cosimulation()
+
+        def address(function):
+            return ctypes.cast(function, ctypes.c_void_p).value
+
+        return (self._handle.value, address(self._do_step), address(self._get_real),
+                address(self._set_real), *outputs._raw_references, *inputs._raw_references)
 
     def sample(self, times: Iterable[float], names: Sequence[str]) -> np.ndarray:
         """Step to every time in `times` and read Real variables there.
