@@ -33,6 +33,7 @@ from __future__ import annotations
 
 import atexit
 import ctypes
+import functools
 import glob
 import hashlib
 import itertools
@@ -480,12 +481,12 @@ class Plant:
         self.model_description = md
         self.model_name = md.modelName
         self.guid = md.guid
-        self.variables = {v.name: _variable_info(v) for v in md.modelVariables}
+        self.variables = dict(_variables(md))
         self.provides_directional_derivative = bool(side.providesDirectionalDerivative)
         self.time = 0.0
         self._logger = _Logger()
         self.log = self._logger.messages
-        cls = FMU2Slave if interface == "CoSimulation" else FMU2Model
+        cls = _fmpy_class(FMU2Slave if interface == "CoSimulation" else FMU2Model)
         cwd = os.getcwd()
         try:
             self._fmu = cls(guid=md.guid, unzipDirectory=unzip, modelIdentifier=side.modelIdentifier,
@@ -1041,6 +1042,39 @@ class Plant:
 
     def __repr__(self):
         return f"<Plant {self.model_name} ({self.interface}) t={self.time:g} s>"
+
+
+@functools.lru_cache(maxsize=64)
+def _variables(md):
+    """``{name: VariableInfo}`` of a model description (each is read once: Plants of the
+    same extracted FMU share it)."""
+    return {v.name: _variable_info(v) for v in md.modelVariables}
+
+
+@functools.cache
+def _fmpy_class(base):
+    """fmpy's FMU class `base`, loading its FMI functions from a table made once.
+
+    fmpy's ``_loadFunctions`` reads the signatures of its own methods with ``inspect`` for
+    every instance (~8 ms, more than a 1 s run of a small plant in the C loop); the result
+    is the same for every instance of the class, so the first instance records it (argument
+    names, types and result type per function, as fmpy set them) and the others set the
+    functions of their library from the record."""
+    table = []
+
+    def load_functions(fmu):
+        if not table:
+            base._loadFunctions(fmu)
+            table.extend((name, f.argnames, f.argtypes, f.restype)
+                         for name, f in fmu._functions.items())
+            return
+        for name, argnames, argtypes, restype in table:
+            function = getattr(fmu.dll, name)
+            function.argnames, function.argtypes, function.restype = argnames, argtypes, restype
+            fmu._functions[name] = function
+
+    return type(base.__name__, (base,), {"_loadFunctions": load_functions,
+                                         "__doc__": base.__doc__})
 
 
 def _variable_info(v):
