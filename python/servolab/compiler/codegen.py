@@ -810,6 +810,7 @@ def _update_relations(model, c, vr, instants):
                  f"        if (round == {_MAX_WHEN_ROUNDS})",
                  "            sl_log_error(m, \"when-clauses at t = %.17g do not reach consistent values\", "
                  "m->time);",
+                 "        m->evaluated = round > 0;   /* evaluated since the last assignment */",
                  "    }"]
     body += ["    (void)value;", "    (void)m;", "    return changed;"]
     helper = ""

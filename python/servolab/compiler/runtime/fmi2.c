@@ -258,10 +258,13 @@ int sl_rt_event_iteration(SLModel *m, int outputs)
 {
     int iter;
     for (iter = 0; iter <= SL_MAX_EVENT_ITER; iter++) {
-        int changed = model_update_relations(m);
+        int changed;
+        m->evaluated = 0;
+        changed = model_update_relations(m);
         if (m->failed) return -1;
         if (changed == 0) return (outputs && iter > 0 && sl_rt_evaluate(m)) ? -1 : iter;
-        if (sl_rt_evaluate_derivatives(m)) return -1;
+        /* when-clauses that re-evaluated the model leave nothing to evaluate again */
+        if (m->evaluated ? check_finite(m, 0) : sl_rt_evaluate_derivatives(m)) return -1;
     }
     sl_log_error(m, "event chattering at t=%.17g: relations still changing after %d "
                  "event iterations", m->time, SL_MAX_EVENT_ITER);

@@ -87,6 +87,9 @@ typedef struct SLModel {
     /* Set by the generated code (through sl_log_error) when an evaluation
      * fails; the runtime then returns fmi2Error. */
     int failed;
+    /* Set by model_update_relations when its when-clauses left the derivative part
+     * evaluated at the values it returns with (cleared by the runtime before the call). */
+    int evaluated;
     /* Opaque pointer to the runtime's instance, for logging. */
     void *instance;
 } SLModel;
@@ -137,10 +140,11 @@ SL_INTERNAL void model_event_indicators(const SLModel *m, double *z);
 /* One event iteration step: set pre(x) = x for the discrete variables,
  * evaluate every relation from the current variables (what they and the
  * when-clauses read is in the derivative part: model_evaluate_derivatives
- * first) into rel[], then run the when-clauses whose trigger rose.  Returns
- * the number of relations and discrete variables that changed; the runtime
- * repeats model_evaluate_derivatives + model_update_relations until it
- * returns 0. */
+ * first) into rel[], then run the when-clauses whose trigger rose (with
+ * model_evaluate_derivatives between their rounds; m->evaluated = 1 if that
+ * left the model evaluated at the final values).  Returns the number of
+ * relations and discrete variables that changed; the runtime repeats
+ * model_evaluate_derivatives + model_update_relations until it returns 0. */
 SL_INTERNAL int model_update_relations(SLModel *m);
 
 /* After initialization: check that every variable with a fixed start value
@@ -167,22 +171,35 @@ SL_INTERNAL int sl_solve_linear(int n, double *A, double *b);
  * place) and the solution with its factors; see linalg.c. */
 SL_INTERNAL int sl_lu_factor(int n, double *A, int *piv);
 
+/* Loops over the rows of a small linear system: unrolled (the generated code passes constant
+ * sizes, and plain -O2 does not unroll nested loops), by at most 8 where n is larger. */
+#if defined(__GNUC__) && !defined(__clang__)
+#define SL_UNROLL _Pragma("GCC unroll 8")
+#else
+#define SL_UNROLL
+#endif
+
 /* The solution with the factors of sl_lu_factor (b overwritten by x).  Inline, with the
- * next one: the generated code calls them with constant sizes, which the compiler unrolls. */
+ * next one: the generated code calls them with constant sizes. */
 static inline void sl_lu_solve(int n, const double *LU, const int *piv, double *b)
 {
     int i, j;
+    SL_UNROLL
     for (i = 0; i < n; i++) {       /* apply the interchanges */
         int p = piv[i];
         if (p != i) { double tmp = b[i]; b[i] = b[p]; b[p] = tmp; }
     }
+    SL_UNROLL
     for (i = 1; i < n; i++) {       /* forward substitution, unit L */
         double s = b[i];
+        SL_UNROLL
         for (j = 0; j < i; j++) s -= LU[i * n + j] * b[j];
         b[i] = s;
     }
+    SL_UNROLL
     for (i = n - 1; i >= 0; i--) {  /* back substitution */
         double s = b[i];
+        SL_UNROLL
         for (j = i + 1; j < n; j++) s -= LU[i * n + j] * b[j];
         b[i] = s / LU[i * n + i];
     }

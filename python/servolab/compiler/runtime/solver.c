@@ -795,6 +795,18 @@ static int exponential_step(SLSolver *s, SLModel *m, double t, double h, double 
         for (i = 0; i < NX; i++) linear[i] = s->x1[i] - linear[i];
         *err = error_norm(s, linear);
     }
+#else
+    {   /* affine: the indicators at the step end follow from dz/dx, dz/dt; where they show a
+         * crossing, the model is evaluated only at the event exp_locate finds */
+        int i, j;
+        for (i = 0; i < NZ; i++) {
+            double z = s->z0[i] + s->zdt[i] * h;
+            for (j = 0; j < NX; j++) z += s->zjac[i * NX + j] * (s->x1[j] - s->x0[j]);
+            s->z1[i] = z;
+        }
+        s->z1_predicted = NZ > 0 && crossed(m, s->z0, s->z1);
+        if (s->z1_predicted) return 0;
+    }
 #endif
     if (eval_at(s, m, t1, s->x1, s->f1)) return -1;
     return 0;
@@ -1125,7 +1137,8 @@ static int integrate(SLSolver *s, SLModel *m, double t_end)
             s->h = hnew;
         }
         last_rejected = 0;
-        model_event_indicators(m, s->z1);   /* model is at (t1, x1) */
+        if (s->z1_predicted) s->z1_predicted = 0;   /* z1 from the step, the model not at t1 */
+        else model_event_indicators(m, s->z1);      /* model is at (t1, x1) */
 
         if (NZ > 0 && crossed(m, s->z0, s->z1)) {
             double tev;
