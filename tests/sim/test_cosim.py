@@ -20,6 +20,7 @@ from servolab import (
     CosimulationError,
     FMUError,
     ServoLabError,
+    ToolchainError,
     cosimulate,
 )
 from servolab.control import PD, PID, position_velocity_cascade
@@ -275,6 +276,17 @@ def test_measurements_are_a_fresh_dict_per_sample(integrator):
 
 
 # ---- errors -------------------------------------------------------------------
+
+def test_error_loop_not_built(integrator, monkeypatch):
+    """A checkout used without `pip install` has no compiled loop: a clear error, not an
+    ImportError at `import servolab`."""
+    from servolab.sim import cosim
+    monkeypatch.setattr(cosim, "_loop", None)
+    monkeypatch.setattr(cosim, "_LOOP_MISSING", "No module named 'servolab.sim._loop'", raising=False)
+    with pytest.raises(ToolchainError, match=r"_loop\.c.*not built.*pip install"):
+        cosimulate(integrator, Staircase(), stop_time=0.01)
+
+
 
 class Failing:
     sample_period = TS

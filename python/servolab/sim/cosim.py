@@ -31,9 +31,14 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import ConfigurationError, ControllerError, CosimulationError
-from . import _loop
+from ..errors import ConfigurationError, ControllerError, CosimulationError, ToolchainError
 from .plant import Plant
+
+try:
+    from . import _loop
+except ImportError as _missing:     # a checkout used without `pip install` (which builds it)
+    _loop = None
+    _LOOP_MISSING = str(_missing)
 
 __all__ = ["cosimulate", "CosimResult", "MAX_TRACE_POINTS"]
 
@@ -532,6 +537,10 @@ def _run(plant, controller, settings, sensors, start_values):
     The loop over the trace points is C (``_loop.c``): per point a step and a read, per
     sampling instant the measurements, the sensors, the controller and its command, in the
     order the module docstring gives."""
+    if _loop is None:
+        raise ToolchainError(f"the co-simulation loop (servolab/sim/_loop.c) is not built "
+                             f"({_LOOP_MISSING}): install servolab with pip (`python3 -m pip "
+                             f"install -e .` in a checkout), which compiles it")
     times, is_sample, is_apply = _time_grid(settings.n_samples, settings.sample_period,
                                             settings.delay, settings.stop_time,
                                             settings.output_interval)
