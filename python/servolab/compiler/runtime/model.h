@@ -208,6 +208,7 @@ static inline void sl_lu_solve(int n, const double *LU, const int *piv, double *
 static inline int sl_same_entries(const double *a, const double *v, int nv)
 {
     int j;
+    SL_UNROLL
     for (j = 0; j < nv; j++)
         if (a[j] != v[j]) return 0;
     return 1;
