@@ -315,6 +315,13 @@ def test_error_controller_raises(integrator):
     assert isinstance(err, ServoLabError)
 
 
+def test_controller_system_exit_is_not_wrapped(integrator):
+    """Only an Exception of the controller becomes a ControllerError; SystemExit (like
+    KeyboardInterrupt) ends the run as it is."""
+    with pytest.raises(SystemExit):
+        cosimulate(integrator, Failing(exc=SystemExit(3)), stop_time=0.1)
+
+
 def test_error_unknown_input(integrator):
     with pytest.raises(ControllerError, match=r"unknown input 'w'.*t = 0.03 s") as info:
         cosimulate(integrator, Failing(result={"w": 1.0}), stop_time=0.1)

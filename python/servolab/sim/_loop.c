@@ -224,6 +224,7 @@ static PyObject *run(PyObject *self, PyObject *args)
             pending = 0;
         }
         if (!sample) continue;
+        if (PyErr_CheckSignals() < 0) goto fail;   /* Ctrl-C between controller calls */
         y = measurements(out_names, row);
         if (!y) goto fail;
         if (sense != Py_None) {
@@ -239,6 +240,10 @@ static PyObject *run(PyObject *self, PyObject *args)
         if (!tt) { Py_DECREF(y); goto fail; }
         command = PyObject_CallFunctionObjArgs(controller, tt, y, NULL);
         Py_DECREF(y);
+        if (!command && !PyErr_ExceptionMatches(PyExc_Exception)) {
+            Py_DECREF(tt);  /* KeyboardInterrupt, SystemExit: as they are */
+            goto fail;
+        }
         if (!command) {     /* the ControllerError, raised from the controller's exception */
             PyObject *type, *value, *tb, *r;
             PyErr_Fetch(&type, &value, &tb);
