@@ -217,6 +217,38 @@ def test_raising_dying_and_hanging_points_fail_while_the_others_complete():
     assert list(serial["status"]) == ["ok", "failed", "ok"]
 
 
+class _CountingPool:
+    """A thread pool that counts the chunks submitted to it."""
+
+    def __init__(self, workers):
+        from concurrent.futures import ThreadPoolExecutor
+        self._pool, self._max_workers, self.submitted = ThreadPoolExecutor(workers), workers, []
+
+    def submit(self, fn, case, chunk):
+        self.submitted.append(len(chunk))
+        return self._pool.submit(fn, case, chunk)
+
+
+def _short(p):
+    time.sleep(0.002)
+    return {"y": 3 * p["k"]}
+
+
+def test_short_points_go_to_an_executor_in_chunks_of_about_a_tenth_of_a_second():
+    """The guided chunks (<= 8 points) grow once the points done show they take ~2 ms each:
+    a task costs a Dask scheduler more than such a point.  The table is the same."""
+    pool = _CountingPool(2)
+    table = servolab.sweep(_short, {"k": list(range(200))}, executor=pool, progress=False)
+    assert list(table["y"]) == [3 * k for k in range(200)] and set(table["status"]) == {"ok"}
+    assert sum(pool.submitted) == 200 and pool.submitted[:4] == [8, 8, 8, 8]
+    assert max(pool.submitted) > 8 and len(pool.submitted) <= 14, pool.submitted
+    pool._pool.shutdown()
+    fixed = _CountingPool(2)        # an explicit chunksize is kept
+    servolab.sweep(_short, {"k": list(range(40))}, executor=fixed, progress=False, chunksize=4)
+    assert fixed.submitted == [4] * 10
+    fixed._pool.shutdown()
+
+
 def test_timeout_in_serial_and_retries(tmp_path):
     t0 = time.perf_counter()
     table = servolab.sweep(_faulty, {"k": [5, 6]}, executor="serial", timeout=0.3, progress=False)

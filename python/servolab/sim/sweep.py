@@ -219,7 +219,8 @@ def sweep(case: Callable[[dict], dict], grid: Mapping[str, Sequence[Any]] | None
     seed : int
         The sweep's seed (per-point seeds, samplers).
     chunksize : int, optional
-        Points sent to a worker at once; default guided (<= 8).
+        Points sent to a worker at once; default guided (<= 8; on Dask or an executor grown
+        to ~0.1 s of work once the points' cost is known).
     resume : bool
         Continue an existing store of the same sweep (False: refuse it).
     fresh : bool

@@ -293,6 +293,20 @@ def _chunk_size(chunksize, remaining, workers):
     return max(1, min(8, remaining // (4 * workers)))
 
 
+#: Least work [s] of a chunk on an executor once the points' cost is known: a task costs a
+#: Dask scheduler and worker ~10 ms on a loaded 2-core machine, more than a short point.
+MIN_CHUNK_SECONDS = 0.1
+
+
+def _work_sized(guided, remaining, slots, seconds_per_point):
+    """The guided chunk size, grown to MIN_CHUNK_SECONDS of work where the points are short,
+    but never beyond an equal share of the remaining points per slot."""
+    if not seconds_per_point > 0:
+        return guided
+    wanted = math.ceil(MIN_CHUNK_SECONDS / seconds_per_point)
+    return max(guided, min(wanted, math.ceil(remaining / slots)))
+
+
 def run_processes(case_bytes: bytes, tasks: Sequence[tuple[int, dict, int]], workers: int,
                   timeout: float | None = None, chunksize: int | None = None,
                   start_method: str | None = None) -> Iterator[dict[str, Any]]:
@@ -431,7 +445,9 @@ def run_futures(executor: Any, case: Any, tasks: Sequence[tuple[int, dict, int]]
     timeout : float, optional
         Seconds per point from submission (see the module docstring).
     chunksize : int, optional
-        Tasks per submitted chunk; default: guided, <= 8 (1 with `timeout`).
+        Tasks per submitted chunk; default: guided (<= 8, smaller towards the end), grown to
+        :data:`MIN_CHUNK_SECONDS` of work once the points done show their cost (1 with
+        `timeout`).
 
     Yields
     ------
@@ -441,18 +457,21 @@ def run_futures(executor: Any, case: Any, tasks: Sequence[tuple[int, dict, int]]
     dask = _is_dask(executor)
     slots = _slots(executor, dask, workers)
     case_ref = executor.scatter(case, broadcast=True, hash=False) if dask else case
-    queue = collections.deque([task] for task in tasks) if timeout is not None else None
-    if queue is None:
-        queue = collections.deque()
-        rest = collections.deque(tasks)
-        while rest:
-            size = _chunk_size(chunksize, len(rest), slots)
-            queue.append([rest.popleft() for _ in range(min(size, len(rest)))])
+    rest = collections.deque(tasks)
+    retry = collections.deque()     # chunks put back, one task each (see _chunk_records)
+    done_seconds, done_points = 0.0, 0
     limit = slots if timeout is not None else 2 * slots
     in_flight = {}
-    while queue or in_flight:
-        while queue and len(in_flight) < limit:
-            chunk = queue.popleft()
+    while rest or retry or in_flight:
+        while (rest or retry) and len(in_flight) < limit:
+            if retry:
+                chunk = retry.popleft()
+            else:
+                size = 1 if timeout is not None else _chunk_size(chunksize, len(rest), slots)
+                if timeout is None and chunksize is None:
+                    size = _work_sized(size, len(rest), slots,
+                                       done_seconds / done_points if done_points else 0.0)
+                chunk = [rest.popleft() for _ in range(min(size, len(rest)))]
             kw = {"pure": False} if dask else {}
             try:
                 fut = executor.submit(run_chunk, case_ref, chunk, **kw)
@@ -468,7 +487,10 @@ def run_futures(executor: Any, case: Any, tasks: Sequence[tuple[int, dict, int]]
                            - time.monotonic()) + 1e-3
         for fut in _wait_first(list(in_flight), wait_for, dask):
             chunk, t0 = in_flight.pop(fut)
-            yield from _chunk_records(fut, chunk, t0, queue)
+            for record in _chunk_records(fut, chunk, t0, retry):
+                done_seconds += record["seconds"]
+                done_points += 1
+                yield record
         if timeout is not None:
             now = time.monotonic()
             for fut, (chunk, t0) in list(in_flight.items()):
