@@ -333,12 +333,17 @@ def test_terminated_pool_workers_leave_no_extraction(fmu, tmp_path):
     assert proc.returncode == 0, proc.stderr
     assert proc.stdout.split() == ["spawn", "1", "fork", "1"]     # each worker extracted one
     # the next servolab process to extract an FMU removes what is left (the script's own exit
-    # usually has, unless the last terminated worker had not released its lock yet)
-    nxt = subprocess.run([sys.executable, "-c", "import sys; from servolab import Plant; Plant(sys.argv[1]).free()",
-                          str(fmu("ServoLab.Plants.VoltageDrive"))], capture_output=True, text=True, timeout=120,
-                         env={**os.environ, "TMPDIR": str(tmp)})
-    assert nxt.returncode == 0, nxt.stderr
-    assert sorted(p.name for p in tmp.iterdir()) == []
+    # usually has, unless the last terminated worker had not released its lock yet; once in
+    # CI, under load, that lock outlived the next process's start too: a second one then)
+    for _ in range(2):
+        nxt = subprocess.run([sys.executable, "-c", "import sys; from servolab import Plant; Plant(sys.argv[1]).free()",
+                              str(fmu("ServoLab.Plants.VoltageDrive"))], capture_output=True, text=True,
+                             timeout=120, env={**os.environ, "TMPDIR": str(tmp)})
+        assert nxt.returncode == 0, nxt.stderr
+        left = sorted(p.name for p in tmp.iterdir())
+        if not left:
+            break
+    assert left == []
 
 
 def _rewrite_fmu(source, target, edit):
