@@ -510,24 +510,17 @@ def _raise_controller_error(controller, t, exc):
     raise _controller_error(controller, t, exc) from exc
 
 
-#: The message suffix of a failing FMI call in the loop, by function.
-_FAILED_CALL = {"fmi2DoStep": " (step to t = {t:.9g} s)", "fmi2GetReal": " (fmi2GetReal)",
-                "fmi2SetReal": " (setting inputs)"}
-
-
 def _ports(plant, trace, commands, rows):
     """How the C loop reaches `plant`: the FMI functions of a Co-Simulation :class:`Plant`
     (with the Python fallbacks unused), or the Python methods of anything else."""
-    def fail(function, status, t):
-        plant._fail(function, status, _FAILED_CALL[function].format(t=t))
-
     def read_row(p):
         rows[p] = trace.read()
 
     if isinstance(plant, Plant):
         return (plant._raw_ports(trace, commands.real_vector), plant.step_to, read_row,
-                commands.apply, commands.apply_whole if commands.has_whole else None, fail)
-    return None, plant.step_to, read_row, commands.apply, None, fail
+                commands.apply, commands.apply_whole if commands.has_whole else None,
+                plant._fail_call)
+    return None, plant.step_to, read_row, commands.apply, None, None
 
 
 def _run(plant, controller, settings, sensors, start_values):

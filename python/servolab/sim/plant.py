@@ -324,6 +324,11 @@ def _raw_function(dll, name, *argtypes):
     return function
 
 
+#: The message context of a failing raw FMI call, by function (`t`: the time stepped to).
+_CALL_CONTEXT = {"fmi2DoStep": " (step to t = {t:.9g} s)", "fmi2GetReal": " (fmi2GetReal)",
+                 "fmi2SetReal": " (setting inputs)"}
+
+
 def _not_cosimulation(*args):
     raise ConfigurationError("step_to needs a Co-Simulation instance; this Plant is "
                              "Model Exchange", name="interface")
@@ -404,7 +409,7 @@ class RealVector:
         if self._n:
             status = self._get(*self._args)
             if status > _WARNING:
-                self._plant._fail("fmi2GetReal", status, " (fmi2GetReal)")
+                self._plant._fail_call("fmi2GetReal", status)
         return self.values
 
     def write(self, values: Iterable[float] | None = None) -> None:
@@ -420,7 +425,7 @@ class RealVector:
         if self._n:
             status = self._set(*self._args)
             if status > _WARNING:
-                self._plant._fail("fmi2SetReal", status, " (setting inputs)")
+                self._plant._fail_call("fmi2SetReal", status)
 
 
 # ---- the plant -------------------------------------------------------------------------
@@ -799,7 +804,7 @@ class Plant:
         if t > self.time:
             status = self._do_step(self._handle, self.time, t - self.time, 1)
             if status > _WARNING:
-                self._fail("fmi2DoStep", status, f" (step to t = {t:.9g} s)")
+                self._fail_call("fmi2DoStep", status, t)
             self.time = t
 
     def _raw_ports(self, outputs: RealVector, inputs: RealVector) -> tuple[int, ...]:
@@ -994,6 +999,11 @@ class Plant:
         FMUError
         """
         return _fmu_error(exc, self.time, self.log, what)
+
+    def _fail_call(self, function, status, t=None):
+        """:meth:`_fail` for the raw ``fmi2DoStep`` (to time `t`), ``fmi2GetReal`` and
+        ``fmi2SetReal`` of the co-simulation loops (Python's and ``_loop.c``)."""
+        self._fail(function, status, _CALL_CONTEXT[function].format(t=t))
 
     def _fail(self, function, status, what):
         """Raise the FMUError of an FMI call that returned a failing `status`: the one

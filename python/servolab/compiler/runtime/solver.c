@@ -763,6 +763,19 @@ static int exp_remainder(SLSolver *s, SLModel *m, double t, double tau, const do
 }
 #endif
 
+/* The event indicators at tau after the step start and the states x, from dz/dx and dz/dt:
+ * exact for a model affine between events. */
+static void affine_indicators(const SLSolver *s, double tau, const double *x, double *z)
+{
+    int i, j;
+    for (i = 0; i < NZ; i++) {
+        double v = s->z0[i] + s->zdt[i] * tau;
+        for (j = 0; j < NX; j++) v += s->zjac[i * NX + j] * (x[j] - s->x0[j]);
+        z[i] = v;
+    }
+    (void)j; (void)x; (void)z;
+}
+
 static int exponential_step(SLSolver *s, SLModel *m, double t, double h, double t1, double *err)
 {
     if (!s->jac_valid && exp_jacobian(s, m, t)) return -1;
@@ -798,12 +811,7 @@ static int exponential_step(SLSolver *s, SLModel *m, double t, double h, double 
 #else
     {   /* affine: the indicators at the step end follow from dz/dx, dz/dt; where they show a
          * crossing, the model is evaluated only at the event exp_locate finds */
-        int i, j;
-        for (i = 0; i < NZ; i++) {
-            double z = s->z0[i] + s->zdt[i] * h;
-            for (j = 0; j < NX; j++) z += s->zjac[i * NX + j] * (s->x1[j] - s->x0[j]);
-            s->z1[i] = z;
-        }
+        affine_indicators(s, h, s->x1, s->z1);
         s->z1_predicted = NZ > 0 && crossed(m, s->z0, s->z1);
         if (s->z1_predicted) return 0;
     }
@@ -987,13 +995,7 @@ static int locate_event(SLSolver *s, SLModel *m, const SLMethod *meth, double t0
         if (!(tc > a && tc < b)) tc = a + 0.5 * w; /* NaN or degenerate */
         meth->dense(s, (tc - t0) / h, s->xt);
         if (SL_JACOBIAN_CONSTANT && s->method == SL_METHOD_EXPONENTIAL && s->jac_valid) {
-            /* exact for a model affine between events: no evaluation needed */
-            int i, j;
-            for (i = 0; i < NZ; i++) {
-                double z = s->z0[i] + s->zdt[i] * (tc - t0);
-                for (j = 0; j < NX; j++) z += s->zjac[i * NX + j] * (s->xt[j] - s->x0[j]);
-                s->zt[i] = z;
-            }
+            affine_indicators(s, tc - t0, s->xt, s->zt);   /* exact: no evaluation needed */
         } else {
             if (eval_at(s, m, tc, s->xt, NULL)) return -1;
             model_event_indicators(m, s->zt);
