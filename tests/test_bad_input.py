@@ -333,17 +333,13 @@ def test_terminated_pool_workers_leave_no_extraction(fmu, tmp_path):
     assert proc.returncode == 0, proc.stderr
     assert proc.stdout.split() == ["spawn", "1", "fork", "1"]     # each worker extracted one
     # the next servolab process to extract an FMU removes what is left (the script's own exit
-    # usually has, unless the last terminated worker had not released its lock yet; once in
-    # CI, under load, that lock outlived the next process's start too: a second one then)
-    for _ in range(2):
-        nxt = subprocess.run([sys.executable, "-c", "import sys; from servolab import Plant; Plant(sys.argv[1]).free()",
-                              str(fmu("ServoLab.Plants.VoltageDrive"))], capture_output=True, text=True,
-                             timeout=120, env={**os.environ, "TMPDIR": str(tmp)})
-        assert nxt.returncode == 0, nxt.stderr
-        left = sorted(p.name for p in tmp.iterdir())
-        if not left:
-            break
-    assert left == []
+    # usually has, unless the last terminated worker had not released its lock yet, or was
+    # killed while removing its directory: the lock file goes last, so that is still reaped)
+    nxt = subprocess.run([sys.executable, "-c", "import sys; from servolab import Plant; Plant(sys.argv[1]).free()",
+                          str(fmu("ServoLab.Plants.VoltageDrive"))], capture_output=True, text=True, timeout=120,
+                         env={**os.environ, "TMPDIR": str(tmp)})
+    assert nxt.returncode == 0, nxt.stderr
+    assert sorted(p.name for p in tmp.iterdir()) == []
 
 
 def _rewrite_fmu(source, target, edit):
@@ -402,3 +398,29 @@ def test_cli_output_into_a_closed_pipe_is_no_traceback():
                          cwd=Path(__file__).resolve().parents[1], timeout=120)
     assert run.returncode == 141, run.stderr
     assert "Traceback" not in run.stderr
+
+
+def test_removal_killed_midway_leaves_a_directory_the_next_reaper_removes(tmp_path, monkeypatch):
+    """A pool worker can be terminated while it removes its extraction at exit: the lock file
+    goes last, so what is left is still recognised and reaped (CI once kept such a folder)."""
+    import shutil
+
+    from servolab.sim import plant as plant_module
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp_path))
+    unzip = tempfile.mkdtemp(prefix=plant_module._PREFIX)
+    fd = plant_module._lock(unzip)
+    for sub in ("binaries", "sources"):
+        os.makedirs(os.path.join(unzip, sub))
+        Path(unzip, sub, "f.c").write_text("x")
+    real_rmtree = shutil.rmtree
+
+    def killed(path, *args, **kwargs):         # the worker dies in its first sub-folder
+        raise SystemExit(15)
+    monkeypatch.setattr(shutil, "rmtree", killed)
+    with pytest.raises(SystemExit):
+        plant_module._remove_extraction(unzip)
+    os.close(fd)                                 # the process is gone: its lock is free
+    monkeypatch.setattr(shutil, "rmtree", real_rmtree)
+    assert os.path.exists(os.path.join(unzip, plant_module._LOCK_NAME))
+    plant_module._reap_orphans()
+    assert not os.path.exists(unzip)

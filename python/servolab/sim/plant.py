@@ -32,6 +32,7 @@ Lifecycle::
 from __future__ import annotations
 
 import atexit
+import contextlib
 import ctypes
 import functools
 import glob
@@ -155,7 +156,7 @@ class _Extracted:
         self._remove(unzip)
 
     def _remove(self, unzip):
-        shutil.rmtree(unzip, ignore_errors=True)
+        _remove_extraction(unzip)
         fd = self._locks.pop(unzip, None)
         if fd is not None:
             os.close(fd)
@@ -193,6 +194,25 @@ def _lock(unzip):
     return fd
 
 
+def _remove_extraction(unzip):
+    """Remove an extraction directory, its lock file last: a process killed midway (a pool
+    worker cleaning up at its exit when terminate() strikes) leaves a directory the next
+    reaper still recognizes, not one without a lock, which no reaper judges."""
+    try:
+        entries = list(os.scandir(unzip))
+    except OSError:
+        entries = []
+    for entry in entries:
+        if entry.name == _LOCK_NAME:
+            continue
+        if entry.is_dir(follow_symlinks=False):
+            shutil.rmtree(entry.path, ignore_errors=True)
+        else:
+            with contextlib.suppress(OSError):
+                os.unlink(entry.path)
+    shutil.rmtree(unzip, ignore_errors=True)
+
+
 def _reap_orphans():
     """Remove extraction directories whose owner has ended (their lock is free)."""
     try:
@@ -209,7 +229,7 @@ def _reap_orphans():
         except OSError:         # locked: its process lives (a forked child shares the lock)
             os.close(fd)
             continue
-        shutil.rmtree(unzip, ignore_errors=True)
+        _remove_extraction(unzip)
         os.close(fd)
 
 
