@@ -21,8 +21,8 @@ from .model_description import log_categories_c
 from .symbolic import diff
 
 __all__ = ["generate_config_h", "generate_model_c", "split_evaluation", "c_string", "c_comment",
-           "when_triggers", "affine_between_events", "time_relations", "TimeInstant", "mode_symbols",
-           "time_invariant", "SOLVER_METHODS"]
+           "when_triggers", "affine_between_events", "jacobian_rows", "time_relations", "TimeInstant",
+           "mode_symbols", "time_invariant", "SOLVER_METHODS"]
 
 #: The solvers of the runtime's co-simulation, defined here only: annotation
 #: name (``__servolab(solver="rosenbrock")``) and the C macro of its id, which
@@ -352,6 +352,9 @@ def generate_model_c(model):
            ""]
     out.append(_array("unsigned int", "sl_state_vr", [str(s.vr) for s in model.states]))
     out.append(_array("unsigned int", "sl_derivative_vr", [str(d.vr) for d in model.derivatives]))
+    derivative_rows, indicator_rows = jacobian_rows(model)
+    out.append(_array("unsigned char", "sl_jacobian_rows", derivative_rows, 4))
+    out.append(_array("unsigned char", "sl_indicator_rows", indicator_rows, 4))
     out.append(_array("unsigned char", "sl_var_type", [_TYPE_CODE[v.type] for v in model.variables]))
     out.append(_array("unsigned char", "sl_var_causality",
                       [_CAUSALITY_CODE[v.causality] for v in model.variables], 4))
@@ -517,27 +520,75 @@ def affine_between_events(model):
         events (``SL_JACOBIAN_CONSTANT``; required by the exponential solver).
     """
     held = _held_symbols(model)
+    return all(_step_affine(step, held) for step in list(model.steps) + list(model.alias_steps))
 
-    def affine(expr):
-        expr = sympy.sympify(expr)
-        for pw in expr.atoms(sympy.Piecewise):
-            if any(not (cond.free_symbols <= held) for _, cond in pw.args if cond is not sympy.true):
-                return False
-        varying = expr.free_symbols - held
-        return _affine_term(expr, varying, held)
 
-    for step in list(model.steps) + list(model.alias_steps):
-        if isinstance(step, Assignment):
-            exprs = [step.expr]
-        elif isinstance(step, LinearSystem):
-            if not all(e.free_symbols <= held for row in step.matrix for e in row):
-                return False
-            exprs = list(step.rhs)
-        else:
+def _affine(expr, held):
+    """Whether `expr` is affine in its non-held symbols, with branches on held conditions only."""
+    expr = sympy.sympify(expr)
+    for pw in expr.atoms(sympy.Piecewise):
+        if any(not (cond.free_symbols <= held) for _, cond in pw.args if cond is not sympy.true):
             return False
-        if not all(affine(e) for e in exprs):
-            return False
-    return True
+    return _affine_term(expr, expr.free_symbols - held, held)
+
+
+def _step_affine(step, held):
+    if isinstance(step, Assignment):
+        return _affine(step.expr, held)
+    if isinstance(step, LinearSystem):
+        return (all(e.free_symbols <= held for row in step.matrix for e in row)
+                and all(_affine(e, held) for e in step.rhs))
+    return False
+
+
+def jacobian_rows(model):
+    """How each row of the Jacobian depends on the mode between events.
+
+    Parameters
+    ----------
+    model : CompiledModel
+
+    Returns
+    -------
+    derivative_rows, indicator_rows : list of str
+        Per state derivative and per event indicator, the C bits (model.h)
+        ``SL_ROW_SHARED`` if the steps it reads (transitively) involve no
+        discrete variable or relation, so its row of df/dx (dz/dx) is the same
+        in every mode, and ``SL_ROW_AFFINE`` if they are all affine in the
+        states and time, so the row is constant within a mode; ``0`` for
+        neither.  The exponential solver keeps the shared rows once for all
+        modes (the arm's mechanics under switched bridges).
+    """
+    held = _held_symbols(model)
+    switched = held - {v.symbol for v in model.variables if v.variability == "fixed"}
+    steps = list(model.steps) + list(model.alias_steps)
+    kind = {t: (True, True) for step in steps for t in _targets(step)}
+
+    def reads(symbols, affine):
+        shared = not (symbols & switched)
+        for sym in symbols & kind.keys():
+            shared, affine = shared and kind[sym][0], affine and kind[sym][1]
+        return shared, affine
+
+    facts = [(_targets(step), _symbols(step), _step_affine(step, held)) for step in steps]
+    changed = True
+    while changed:   # fixed point, as split_evaluation: does not rely on the order of the steps
+        changed = False
+        for targets, symbols, affine in facts:
+            new = reads(symbols, affine)
+            for t in targets:
+                if kind[t] != new:
+                    kind[t], changed = new, True
+
+    def bits(shared_affine):
+        flags = [name for name, on in zip(("SL_ROW_SHARED", "SL_ROW_AFFINE"), shared_affine) if on]
+        return " | ".join(flags) or "0"
+
+    derivative_rows = [bits(reads({d.symbol}, True)) for d in model.derivatives]
+    indicator_rows = [bits((True, True) if instant else reads(sympy.sympify(rel.indicator).free_symbols,
+                                                              _affine(rel.indicator, held)))
+                      for rel, instant in zip(model.relations, time_relations(model), strict=True)]
+    return derivative_rows, indicator_rows
 
 
 def _affine_term(expr, varying, held):

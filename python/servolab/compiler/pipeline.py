@@ -15,6 +15,7 @@ from .alias import eliminate_aliases
 from .causalize import Assignment, LinearSystem, NonlinearSystem, causalize
 from .flatmodel import TIME, Assertion, Relation, SourceLocation, WhenAssignment
 from .index_reduction import reduce_index
+from .simplify import simplify_linear_systems
 
 #: One evaluation step of a compiled model.
 Step = Assignment | LinearSystem | NonlinearSystem
@@ -247,7 +248,7 @@ def compile_flat_model(flat, identifier):
     reduced = reduce_index(flat.equations, unknowns, derivative_of,
                            known | relation_syms | discrete, keep_score,
                            velocities=_velocities(flat.equations, variables, derivative_of))
-    steps = causalize(reduced.equations, reduced.unknowns)
+    steps = simplify_linear_systems(causalize(reduced.equations, reduced.unknowns))
 
     # ---- FMI variables -------------------------------------------------
     fmi_vars = []

@@ -100,6 +100,14 @@ SL_INTERNAL const unsigned int sl_derivative_vr[SL_DIM(NX)]; /* value reference 
 SL_INTERNAL const unsigned char sl_var_type[SL_DIM(NR)];     /* SLType of r[vr] */
 SL_INTERNAL const unsigned char sl_var_causality[SL_DIM(NR)];/* SLCausality of r[vr] */
 SL_INTERNAL const char *const sl_var_name[SL_DIM(NR)];       /* Modelica name of r[vr], for messages */
+/* How each row of df/dx (per state derivative) and of dz/dx (per event indicator) depends on
+ * the mode between events: SL_ROW_SHARED if what it reads involves no discrete variable or
+ * relation (the row is the same in every mode), SL_ROW_AFFINE if it is affine in the states and
+ * time (the row is constant within a mode). */
+#define SL_ROW_SHARED 1
+#define SL_ROW_AFFINE 2
+SL_INTERNAL const unsigned char sl_jacobian_rows[SL_DIM(NX)];
+SL_INTERNAL const unsigned char sl_indicator_rows[SL_DIM(NZ)];
 
 /* Set every variable to its start value / default (the values after
  * fmi2Instantiate and fmi2Reset). */

@@ -532,33 +532,39 @@ static void exp_series(SLSolver *s, double h)
     double (*c)[SL_DIM(NX)] = s->poly;
     double nu = s->jnorm * h, f = max_abs(s->k[0]) * h + (max_abs(s->u2) * h + max_abs(s->u3) * h * h) * h;
     double bound = f, limit = 0x1p-54 * (max_abs(s->x0) + f);
+    double jt[SL_DIM(NX) * SL_DIM(NX)], acc[SL_DIM(NX)];
     s->npoly = 0;
     for (n = 3; n <= SL_TAYLOR_TERMS && bound > limit; n++) bound *= nu / (n + 1);
     if (n > SL_TAYLOR_TERMS) return;
+    /* c_k = (J c_(k-1) + forcing) / k by columns of J (rows of its transpose): the states'
+     * sums are independent, so the compiler can vectorize them (same order of operations) */
+    for (i = 0; i < NX; i++)
+        for (j = 0; j < NX; j++) jt[j * NX + i] = s->jac[i * NX + j];
     for (i = 0; i < NX; i++) c[0][i] = s->k[0][i];
     for (k = 2; k <= n; k++) {
         const double *prev = c[k - 2];
         double *cur = c[k - 1], inv = 1.0 / k;
         const double *forcing = (k == 2) ? s->u2 : (k == 3) ? s->u3 : NULL;
-        for (i = 0; i < NX; i++) {
-            double v = forcing ? forcing[i] : 0.0;
-            for (j = 0; j < NX; j++) v += s->jac[i * NX + j] * prev[j];
-            cur[i] = v * inv;
+        for (i = 0; i < NX; i++) acc[i] = forcing ? forcing[i] : 0.0;
+        for (j = 0; j < NX; j++) {
+            const double p = prev[j], *col = jt + j * NX;
+            for (i = 0; i < NX; i++) acc[i] += col[i] * p;
         }
+        for (i = 0; i < NX; i++) cur[i] = acc[i] * inv;
     }
     s->npoly = n;
-    (void)j;
+    (void)j; (void)jt; (void)acc;
 }
 
 static void exp_poly_eval(const SLSolver *s, double tau, double *x)
 {
     int i, k;
-    for (i = 0; i < NX; i++) {
-        double v = 0.0;
-        for (k = s->npoly - 1; k >= 0; k--) v = v * tau + s->poly[k][i];
-        x[i] = s->x0[i] + v * tau;
-    }
-    (void)k; (void)tau; (void)x;
+    double v[SL_DIM(NX)];
+    for (i = 0; i < NX; i++) v[i] = 0.0;
+    for (k = s->npoly - 1; k >= 0; k--)   /* Horner, all states at once */
+        for (i = 0; i < NX; i++) v[i] = v[i] * tau + s->poly[k][i];
+    for (i = 0; i < NX; i++) x[i] = s->x0[i] + v[i] * tau;
+    (void)k; (void)tau; (void)x; (void)v;
 }
 
 #if SL_PHI_N > 0
@@ -683,11 +689,68 @@ static double inf_norm(const double *a)
     return norm;
 }
 
+#if SL_MODE_SLOTS > 0
+/* Whether the rows of J and dz/dx (bits of sl_jacobian_rows, sl_indicator_rows) that the mode
+ * selects (shared = 0) or does not select (shared = SL_ROW_SHARED) include one that is not affine,
+ * i.e. one that changes along the solution and is kept for SL_JAC_REUSE steps only. */
+static int rows_expire(unsigned char shared)
+{
+    int i;
+    for (i = 0; i < NX; i++)
+        if ((sl_jacobian_rows[i] & SL_ROW_SHARED) == shared && !(sl_jacobian_rows[i] & SL_ROW_AFFINE)) return 1;
+    for (i = 0; i < NZ; i++)
+        if ((sl_indicator_rows[i] & SL_ROW_SHARED) == shared && !(sl_indicator_rows[i] & SL_ROW_AFFINE)) return 1;
+    return 0;
+}
+
+/* Copy the rows of J, ft, dz/dx, dz/dt with the bit `shared` (as rows_expire) from src to dst. */
+static void copy_rows(SLModeEntry *dst, const SLModeEntry *src, unsigned char shared)
+{
+    int i;
+    for (i = 0; i < NX; i++)
+        if ((sl_jacobian_rows[i] & SL_ROW_SHARED) == shared) {
+            memcpy(dst->jac + i * NX, src->jac + i * NX, sizeof(double) * (size_t)NX);
+            dst->ft[i] = src->ft[i];
+        }
+    for (i = 0; i < NZ; i++)
+        if ((sl_indicator_rows[i] & SL_ROW_SHARED) == shared) {
+            memcpy(dst->zjac + i * NX, src->zjac + i * NX, sizeof(double) * (size_t)NX);
+            dst->zdt[i] = src->zdt[i];
+        }
+}
+
+static void entry_store(SLSolver *s, SLModeEntry *e)
+{
+    memcpy(e->jac, s->jac, sizeof s->jac);
+    memcpy(e->ft, s->ft, sizeof s->ft);
+    memcpy(e->zjac, s->zjac, sizeof s->zjac);
+    memcpy(e->zdt, s->zdt, sizeof s->zdt);
+    e->norm = s->jnorm;
+    e->version = e->shared_version = s->jac_version;
+    e->born = s->n_steps;
+    e->used = ++s->mode_clock;
+}
+
+static void entry_load(SLSolver *s, const SLModeEntry *e)
+{
+    memcpy(s->jac, e->jac, sizeof s->jac);
+    memcpy(s->ft, e->ft, sizeof s->ft);
+    memcpy(s->zjac, e->zjac, sizeof s->zjac);
+    memcpy(s->zdt, e->zdt, sizeof s->zdt);
+    s->jnorm = e->norm;
+    s->jac_version = e->version;
+    s->jac_valid = 1;
+    s->n_mode_hits++;
+}
+#endif
+
 /* J, ft, dz/dx, dz/dt and |J| at the step start (the model is evaluated at (t, x0), k[0] and
- * z0 are its derivatives and indicators).  Affine model: exact per mode, cached.  Otherwise
- * the Jacobian of the current mode is reused for SL_JAC_REUSE accepted steps (the remainder
- * g then holds its change, and the error estimate sees it) and computed afresh after a
- * rejected step. */
+ * z0 are its derivatives and indicators), by forward differences, kept per mode (the key of
+ * model_mode_key).  Affine model: exact per mode.  Otherwise rows the mode does not select
+ * (the mechanics under switched electrics: sl_jacobian_rows) are kept once for all modes;
+ * rows that are not affine are reused for SL_JAC_REUSE accepted steps (the remainder g then
+ * holds their change, and the error estimate sees it) and computed afresh after a rejected
+ * step. */
 static int exp_jacobian(SLSolver *s, SLModel *m, double t)
 {
     /* an affine model is exact for any perturbation: large ones keep rounding small */
@@ -695,39 +758,40 @@ static int exp_jacobian(SLSolver *s, SLModel *m, double t)
     const double dt = SL_JACOBIAN_CONSTANT ? 1e-4 * fmax(1.0, fabs(t)) : 0.0;
 #if SL_MODE_SLOTS > 0
     double key[SL_DIM(NKEY)];
-    SLModeEntry *e, *slot = &s->modes[0];
+    SLModeEntry *e = NULL, *slot = &s->modes[0];
     int q;
     model_mode_key(m, key);
-    for (q = 0; q < SL_MODE_SLOTS; q++) {
-        e = &s->modes[q];
-        if (e->used && (NKEY == 0 || memcmp(e->key, key, sizeof(double) * (size_t)NKEY) == 0)) {
-            slot = e;
-            if (!SL_JACOBIAN_CONSTANT && (s->jac_refresh || s->n_steps - e->born > SL_JAC_REUSE)) break;
-            memcpy(s->jac, e->jac, sizeof s->jac);
-            memcpy(s->ft, e->ft, sizeof s->ft);
-            memcpy(s->zjac, e->zjac, sizeof s->zjac);
-            memcpy(s->zdt, e->zdt, sizeof s->zdt);
-            s->jnorm = e->norm;
-            s->jac_version = e->version;
-            e->used = ++s->mode_clock;
-            s->jac_valid = 1;
-            s->n_mode_hits++;
-            return 0;
+    for (q = 0; q < SL_MODE_SLOTS && !e; q++) {
+        if (s->modes[q].used && (NKEY == 0 || memcmp(s->modes[q].key, key, sizeof(double) * (size_t)NKEY) == 0))
+            e = &s->modes[q];
+        else if (s->modes[q].used < slot->used)
+            slot = &s->modes[q];
+    }
+    if (e && (SL_JACOBIAN_CONSTANT
+              || (!s->jac_refresh && !(s->n_steps - e->born > SL_JAC_REUSE && rows_expire(0))
+                  && s->shared.used
+                  && !(s->n_steps - s->shared.born > SL_JAC_REUSE && rows_expire(SL_ROW_SHARED))))) {
+        if (!SL_JACOBIAN_CONSTANT && e->shared_version != s->shared.version) {
+            copy_rows(e, &s->shared, SL_ROW_SHARED);
+            e->norm = inf_norm(e->jac);
+            e->version = ++s->jac_counter;
+            e->shared_version = s->shared.version;
         }
-        if (e->used < slot->used) slot = e;
+        e->used = ++s->mode_clock;
+        entry_load(s, e);
+        return 0;
     }
     if (fd_jacobian(s, m, t, rel_dx, dt)) return -1;
     s->jac_refresh = 0;
     s->jnorm = inf_norm(s->jac);
-    memcpy(slot->key, key, sizeof slot->key);
-    memcpy(slot->jac, s->jac, sizeof s->jac);
-    memcpy(slot->ft, s->ft, sizeof s->ft);
-    memcpy(slot->zjac, s->zjac, sizeof s->zjac);
-    memcpy(slot->zdt, s->zdt, sizeof s->zdt);
-    slot->norm = s->jnorm;
-    slot->version = s->jac_version;
-    slot->born = s->n_steps;
-    slot->used = ++s->mode_clock;
+    if (!e) {
+        e = slot;
+        memcpy(e->key, key, sizeof e->key);
+    }
+    entry_store(s, e);
+    if (!SL_JACOBIAN_CONSTANT) {
+        entry_store(s, &s->shared);
+    }
     return 0;
 #else
     if (fd_jacobian(s, m, t, rel_dx, dt)) return -1;
@@ -867,6 +931,23 @@ static double poly_root(const double *a, int n, int positive_at_0, double t0, do
     return hi;
 }
 
+/* Whether every indicator crossed at the model point (indicators zt, derivatives f) has its
+ * root within `window` before it by a Newton step on dz/dt = dz/dt + dz/dx f. */
+static int roots_just_before(const SLSolver *s, const SLModel *m, const double *f, double window)
+{
+    int i, k;
+    for (k = 0; k < NZ; k++) {
+        double slope = s->zdt[k], back;
+        int p = s->zt[k] > 0.0;
+        if ((s->z0[k] > 0.0) == p || p == (m->rel[k] != 0)) continue;
+        for (i = 0; i < NX; i++) slope += s->zjac[k * NX + i] * f[i];
+        back = s->zt[k] / slope;
+        if (!(back >= 0.0 && back <= window)) return 0;
+    }
+    (void)i; (void)f;
+    return 1;
+}
+
 /* Event location on the series: each crossed indicator along the step is the polynomial
  * z0 + dz/dt tau + dz/dx y(tau) (exact for an affine model), its root is found by Newton,
  * and the model is evaluated at the first time at or after the earliest root where it shows
@@ -878,6 +959,7 @@ static double poly_root(const double *a, int n, int positive_at_0, double t0, do
 static int exp_locate(SLSolver *s, SLModel *m, double t0, double h, double t1, double *tev)
 {
     double a[SL_TAYLOR_TERMS + 1], first[SL_TAYLOR_TERMS + 1], best = h, gap, clear = t0;
+    double f[SL_DIM(NX)];
     int i, j, k, kfirst = -1, tries;
     if (s->npoly == 0 || !s->jac_valid) return 1;
     for (k = 0; k < NZ; k++) {
@@ -903,24 +985,35 @@ static int exp_locate(SLSolver *s, SLModel *m, double t0, double h, double t1, d
         if (!SL_JACOBIAN_CONSTANT) memcpy(first, a, sizeof(double) * (size_t)(s->npoly + 1));
     }
     if (kfirst < 0) return 1;
-    gap = 0.0;
+    /* not affine: the model's root lies on either side of the series' one; aimed a quarter
+     * of the Newton test's window after it, the first evaluation shows the crossing */
+    gap = SL_JACOBIAN_CONSTANT ? 0.0 : 0.125 * fmax(0.5 * SL_EVENT_TOL, 8.0 * DBL_EPSILON * fabs(t1));
     for (tries = 0; tries < 6; tries++) {
-        double te = t0 + best + gap, step = 0.0, slope;
+        double te = t0 + best + gap, step = 0.0, slope = 0.0, half = 0.5 * SL_EVENT_TOL;
         if (te >= t1) te = t1;
+        exponential_dense(s, (te - t0) / h, s->xt);
+        if (te == t1) copy_x(s->xt, s->x1);
+        if (eval_at(s, m, te, s->xt, f)) return -1;
+        model_event_indicators(m, s->zt);
         if (!SL_JACOBIAN_CONSTANT) {
-            double ta = te - fmax(0.5 * SL_EVENT_TOL, 8.0 * DBL_EPSILON * fabs(t1));
-            if (ta > clear) {
+            half = fmax(half, 8.0 * DBL_EPSILON * fabs(t1));
+            poly_value(first, s->npoly, te - t0, &slope);
+        }
+        if (crossed(m, s->z0, s->zt)) {
+            /* not affine: a Newton step from the model's values at te must place the root of
+             * every crossed indicator less than half a bracket before te; else the bracket's
+             * left end must not show the crossing */
+            double ta = te - half;
+            if (!SL_JACOBIAN_CONSTANT && ta > clear && !roots_just_before(s, m, f, 0.5 * half)) {
                 exponential_dense(s, (ta - t0) / h, s->xt);
                 if (eval_at(s, m, ta, s->xt, NULL)) return -1;
                 model_event_indicators(m, s->zt);
                 if (crossed(m, s->z0, s->zt)) return 1;
+                exponential_dense(s, (te - t0) / h, s->xt);
+                if (te == t1) copy_x(s->xt, s->x1);
+                if (eval_at(s, m, te, s->xt, NULL)) return -1;
+                model_event_indicators(m, s->zt);
             }
-        }
-        exponential_dense(s, (te - t0) / h, s->xt);
-        if (te == t1) copy_x(s->xt, s->x1);
-        if (eval_at(s, m, te, s->xt, NULL)) return -1;
-        model_event_indicators(m, s->zt);
-        if (crossed(m, s->z0, s->zt)) {
             *tev = te;
             return 0;
         }
@@ -928,7 +1021,6 @@ static int exp_locate(SLSolver *s, SLModel *m, double t0, double h, double t1, d
         clear = te;
         gap = (gap == 0.0) ? 2.0 * DBL_EPSILON * fabs(te) + DBL_MIN : 4.0 * gap;
         if (!SL_JACOBIAN_CONSTANT) {
-            poly_value(first, s->npoly, te - t0, &slope);
             if (slope != 0.0) step = -s->zt[kfirst] / slope;
             if (step > 0.0) gap = te - t0 - best + step + 2.0 * DBL_EPSILON * fabs(te);
         }

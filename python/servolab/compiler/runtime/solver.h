@@ -154,6 +154,7 @@ typedef struct SLModeEntry {
     double norm;                  /* |J| (infinity norm) */
     long born;                    /* n_steps when it was computed */
     unsigned long version;        /* the solver's jac_version of this Jacobian */
+    unsigned long shared_version; /* version of the shared rows it holds (not affine models) */
     unsigned long used;           /* 0: empty; else the solver's mode_clock at the last use */
 } SLModeEntry;
 
@@ -197,6 +198,7 @@ typedef struct SLSolver {
 #if SL_MODE_SLOTS > 0
     unsigned long mode_clock;
     SLModeEntry modes[SL_MODE_SLOTS];
+    SLModeEntry shared;           /* the rows no mode selects, of the latest Jacobian */
 #endif
     /* steps with |J h| > SL_TAYLOR_NORM (small models): h phi_1(hJ), h^2 phi_2(hJ),
      * 2 h^3 phi_3(hJ) for the Jacobian of version phi_version[q] and the step phi_h[q], two
