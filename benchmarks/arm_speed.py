@@ -15,7 +15,7 @@
 3. TwoAxisRobotPWM, 20 kHz bipolar PWM per bridge, same loop, 0.2 s simulated:
    real-time factor (target >= 1x).  Also a bare Plant loop (1 ms doSteps with
    constant duties) for the master's share.
-4. Build time of each arm plant into a fresh directory (target <= 10 s).
+4. Build time of each arm plant into a fresh directory, median of 3 (target <= 10 s).
 
     OPENBLAS_NUM_THREADS=1 python benchmarks/arm_speed.py [--repeat 3] [--no-build]
 
@@ -210,13 +210,17 @@ def bare_pwm_loop(path, stop, duty=(0.4, 0.1), h=1e-3):
         return p.get(["q1"])
 
 
-def build_times():
+def build_times(repeat=3):
+    """Median build time of each arm plant into a fresh directory."""
     out = {}
     for name in PLANTS:
-        with tempfile.TemporaryDirectory() as tmp:
-            t0 = time.perf_counter()
-            servolab.build_fmu(LIBRARY, f"ServoLab.Plants.{name}", Path(tmp))
-            out[name] = time.perf_counter() - t0
+        times = []
+        for _ in range(repeat):
+            with tempfile.TemporaryDirectory() as tmp:
+                t0 = time.perf_counter()
+                servolab.build_fmu(LIBRARY, f"ServoLab.Plants.{name}", Path(tmp))
+                times.append(time.perf_counter() - t0)
+        out[name] = statistics.median(times)
     return out
 
 

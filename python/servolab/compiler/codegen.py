@@ -427,13 +427,19 @@ def _evaluation(model, c, assign):
     helpers = []
     index = {id(step): k for k, step in enumerate(list(model.steps) + list(model.alias_steps))}
 
-    def emit(step):
+    def emit(step, factored=None):
+        """The C lines of a step; a cached linear system's factor block goes to `factored`
+        where given (the steps run after events), else before its solve block."""
         k = index[id(step)]
         if isinstance(step, Assignment):
             return [assign(step.target, c(step.expr))]
         if isinstance(step, LinearSystem):
             if all(e.free_symbols <= held for row in step.matrix for e in row):
-                return _cached_linear_system(step, c, assign, cache)
+                factor, solve = _cached_linear_system(step, c, assign, cache)
+                if factored is None:
+                    return factor + solve
+                factored.extend(factor)
+                return solve
             return _linear_system(step, c, assign)
         n = len(step.unknowns)
         res = [f"static void residual_{k}(SLModel *m, double *f)\n{{"]
@@ -454,12 +460,21 @@ def _evaluation(model, c, assign):
                 f"    }}"]
 
     eager, deferred = split_evaluation(model)
-    derivatives = [line for step in eager for line in emit(step)]
+    constant, factored_systems = _event_constant(model, eager)
+    factored = []
+    after_events = [line for step in eager if id(step) in constant for line in emit(step)]
+    derivatives = [line for step in eager if id(step) not in constant
+                   for line in emit(step, factored if id(step) in factored_systems else None)]
     derivatives += _assertions(model, _integration_assertions(model), c, "1")
     outputs = [line for step in deferred for line in emit(step)]
     out.extend(helpers)
+    out.append("/* What only changes at events (parameters, relations, discrete variables): after each\n"
+               " * change (m->held_stale), before the rest of the evaluation. */\n"
+               "static int evaluate_held(SLModel *m)\n{\n" + "\n".join(after_events + factored)
+               + ("\n" if after_events or factored else "") + "    m->held_stale = 0;\n    return 0;\n}\n")
     out.append("/* Derivatives, event indicators and the assertions: at every evaluation of the solver. */\n"
-               "int model_evaluate_derivatives(SLModel *m)\n{\n" + "\n".join(derivatives)
+               "int model_evaluate_derivatives(SLModel *m)\n{\n"
+               "    if (m->held_stale && evaluate_held(m)) return 1;\n" + "\n".join(derivatives)
                + "\n    return m->failed;\n}\n")
     out.append("/* Outputs and aliases nothing reads during integration: computed when they are read. */\n"
                "int model_evaluate_outputs(SLModel *m)\n{\n" + "\n".join(outputs)
@@ -469,6 +484,30 @@ def _evaluation(model, c, assign):
                "    return model_evaluate_outputs(m);\n}\n")
 
     return out
+
+
+def _event_constant(model, eager):
+    """The eager steps to evaluate only after events: assignments whose values depend on
+    parameters, relations and the discrete variables no step computes (a PWM's gate logic),
+    and the matrices of linear systems that read nothing else (a bridge's switch modes).
+    Computed before the other steps, so their order among them is kept.
+
+    Returns the ids of those assignments and of those linear systems."""
+    steps = list(model.steps) + list(model.alias_steps)
+    computed = {t for step in steps for t in _targets(step)}
+    constant_symbols = {v.symbol for v in model.variables if v.variability == "fixed"
+                        or (v.variability == "discrete" and v.symbol not in computed)}
+    constant_symbols |= {rel.symbol for rel in model.relations}
+    held = _held_symbols(model)
+    assignments, systems = set(), set()
+    for step in eager:
+        if isinstance(step, Assignment) and sympy.sympify(step.expr).free_symbols <= constant_symbols:
+            assignments.add(id(step))
+            constant_symbols.add(step.target)
+        elif isinstance(step, LinearSystem) and all(
+                e.free_symbols <= constant_symbols and e.free_symbols <= held for row in step.matrix for e in row):
+            systems.add(id(step))
+    return assignments, systems
 
 
 def _comment(symbols):
@@ -755,33 +794,43 @@ def _linear_system(step, c, assign):
 
 
 def _cached_linear_system(step, c, assign, cache):
-    """A x = b whose matrix only changes at events: factors of its last matrices kept (sl_lu_cache)."""
+    """A x = b whose matrix only changes at events: factors of its last matrices kept (sl_lu_cache).
+
+    Returns the block that selects (and if new, factors) the matrix, which leaves its cache slot
+    in ``m->lu_last``, and the block that solves with it: the first runs after events only
+    where the matrix reads nothing else (:func:`_event_constant`), before the second."""
     n = len(step.unknowns)
     varying = _varying_entries(step)
     nv = len(varying)
     system, stamp, slots, off, piv_off = cache.allocate(n, nv)
-    lines = [f"    {{ /* linear system for {_comment(step.unknowns)}; matrix constant between events */",
-             f"        double v[{max(nv, 1)}], b[{n}], *LU;",
-             "        int *piv, fresh, slot;"]
-    lines += [f"        v[{j}] = {c(e)};" for j, (_, e) in enumerate(varying)]
-    lines.append(f"        slot = sl_lu_cache(m, {system}, {stamp}, {slots}, m->lu + {off}, {nv}, {n}, v, &fresh);")
-    lines.append(f"        LU = m->lu + {off} + slot * {nv + n * n} + {nv};")
-    lines.append(f"        piv = m->lu_piv + {piv_off} + slot * {n};")
-    lines.append("        if (fresh) {")
+    factor = [f"    {{ /* factors of the linear system for {_comment(step.unknowns)}; matrix constant between "
+              "events */",
+              f"        double v[{max(nv, 1)}], *LU;",
+              "        int *piv, fresh, slot;"]
+    factor += [f"        v[{j}] = {c(e)};" for j, (_, e) in enumerate(varying)]
+    factor.append(f"        slot = sl_lu_cache(m, {system}, {stamp}, {slots}, m->lu + {off}, {nv}, {n}, v, &fresh);")
+    factor.append("        if (fresh) {")
+    factor.append(f"            LU = m->lu + {off} + slot * {nv + n * n} + {nv};")
+    factor.append(f"            piv = m->lu_piv + {piv_off} + slot * {n};")
     entries = {idx: f"v[{j}]" for j, (idx, _) in enumerate(varying)}
     for i, row in enumerate(step.matrix):
         for j, e in enumerate(row):
             idx = i * n + j
-            lines.append(f"            LU[{idx}] = {entries.get(idx) or c(e)};")
-    lines.append(f"            if (sl_lu_factor({n}, LU, piv)) {{")
-    lines.append(f"                m->lu_stamp[{stamp} + slot] = 0;")
-    lines += _singular(step, "                ") + ["            }"]
-    lines.append("        }")
-    lines += [f"        b[{i}] = {c(e)};" for i, e in enumerate(step.rhs)]
-    lines.append(f"        sl_lu_solve({n}, LU, piv, b);")
-    lines += [assign(s, f"b[{i}]", "        ") for i, s in enumerate(step.unknowns)]
-    lines.append("    }")
-    return lines
+            factor.append(f"            LU[{idx}] = {entries.get(idx) or c(e)};")
+    factor.append(f"            if (sl_lu_factor({n}, LU, piv)) {{")
+    factor.append(f"                m->lu_stamp[{stamp} + slot] = 0;")
+    factor += _singular(step, "                ") + ["            }"]
+    factor += ["        }", "    }"]
+    solve = [f"    {{ /* linear system for {_comment(step.unknowns)}, with the factors of its matrix */",
+             f"        const int slot = m->lu_last[{system}];",
+             f"        double b[{n}];",
+             f"        const double *LU = m->lu + {off} + slot * {nv + n * n} + {nv};",
+             f"        const int *piv = m->lu_piv + {piv_off} + slot * {n};"]
+    solve += [f"        b[{i}] = {c(e)};" for i, e in enumerate(step.rhs)]
+    solve.append(f"        sl_lu_solve({n}, LU, piv, b);")
+    solve += [assign(s, f"b[{i}]", "        ") for i, s in enumerate(step.unknowns)]
+    solve.append("    }")
+    return factor, solve
 
 
 def when_triggers(model):
@@ -808,8 +857,9 @@ def when_triggers(model):
 def _update_relations(model, c, vr, instants):
     """model_update_relations: one event iteration step (see model.h)."""
     body = ["    int changed = 0, value;"]
-    body += [f"    V({vr[pre]}) = V({vr[x]});  /* pre({c_comment(x.name)}) */"
-             for pre, x in model.pre_of.items()]
+    # every change of a value constant between events marks what is computed from them stale
+    body += [f"    if (V({vr[pre]}) != V({vr[x]})) {{ V({vr[pre]}) = V({vr[x]}); m->held_stale = 1; }}"
+             f"  /* pre({c_comment(x.name)}) */" for pre, x in model.pre_of.items()]
     for k, rel in enumerate(model.relations):
         if instants[k]:
             # the same instant expression as model_next_time_event: the relation switches exactly there
@@ -818,6 +868,7 @@ def _update_relations(model, c, vr, instants):
         else:
             body.append(f"    value = ({c(rel.lhs)}) {rel.op} ({c(rel.rhs)});")
         body.append(f"    if (value != m->rel[{k}]) {{ m->rel[{k}] = value; changed++; }}")
+    body.append("    if (changed) m->held_stale = 1;")
     triggers = when_triggers(model)
     if triggers:
         body.append(f"    int fire[{len(triggers)}];")
@@ -856,6 +907,7 @@ def _update_relations(model, c, vr, instants):
                  "            assigned = apply_when_clauses(m, fire);",
                  "            if (assigned == 0) break;",
                  "            changed += assigned;",
+                 "            m->held_stale = 1;",
                  "            if (model_evaluate_derivatives(m)) return changed;",
                  "        }",
                  f"        if (round == {_MAX_WHEN_ROUNDS})",

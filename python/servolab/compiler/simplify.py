@@ -64,8 +64,8 @@ def _shorter(expr, definitions):
         inlined = inlined.xreplace(known)
     if not inlined.has(sympy.sin, sympy.cos):
         return expr
-    candidates = [expr, _collected(expr), _collected(sympy.expand(TR8(sympy.expand(inlined))))]
-    return min(candidates, key=sympy.count_ops)   # the first of the shortest: expr if none is
+    candidate = _collected(sympy.expand(TR8(sympy.expand(inlined))))
+    return candidate if sympy.count_ops(candidate) < sympy.count_ops(expr) else expr
 
 
 def _collected(expr):

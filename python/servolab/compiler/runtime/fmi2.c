@@ -277,6 +277,7 @@ static int compute_parameters(SLInstance *c)
     int rc;
     m->failed = 0;
     rc = model_compute_parameters(m);
+    m->held_stale = 1;
     if (rc || m->failed) {
         if (!m->failed) sl_log_error(m, "invalid parameter values");
         return -1;
@@ -392,6 +393,7 @@ static void reset_dynamic(SLInstance *c)
     d->m.instance = c;
     d->m.time = 0.0;
     model_set_start_values(&d->m);
+    d->m.held_stale = 1;
     d->m.failed = 0;
     d->state = ST_INSTANTIATED;
     d->dirty = 1;
@@ -720,6 +722,7 @@ static fmi2Status set_values(fmi2Component comp, const char *fn, const fmi2Value
             c->d.params_dirty = 1;
     }
     c->d.dirty = 1;
+    c->d.m.held_stale = 1;
     return fmi2OK;
 }
 
@@ -783,6 +786,7 @@ fmi2Status fmi2SetFMUstate(fmi2Component comp, fmi2FMUstate FMUstate)
     if (!FMUstate) { LOG_ERR(c, "fmi2SetFMUstate: FMUstate is NULL"); return fmi2Error; }
     c->d = *(const SLDynamic *)FMUstate;
     c->d.m.instance = c;
+    c->d.m.held_stale = 1;
     return fmi2OK;
 }
 

@@ -87,6 +87,11 @@ typedef struct SLModel {
     /* Set by the generated code (through sl_log_error) when an evaluation
      * fails; the runtime then returns fmi2Error. */
     int failed;
+    /* The values computed from parameters, relations and discrete variables alone (and the
+     * factors of the linear systems whose matrix reads nothing else) are evaluated again by the
+     * next model_evaluate_derivatives: set by the runtime when it sets or restores values, by
+     * the generated code when those change. */
+    int held_stale;
     /* Set by model_update_relations when its when-clauses left the derivative part
      * evaluated at the values it returns with (cleared by the runtime before the call). */
     int evaluated;

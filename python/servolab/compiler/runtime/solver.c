@@ -1154,6 +1154,7 @@ static int integrate(SLSolver *s, SLModel *m, double t_end)
                 if (sl_var_causality[vr] == SL_INPUT) s->pending.r[vr] = m->r[vr];
             *m = s->pending;
             m->instance = instance;
+            m->held_stale = 1;
         }
     }
     /* Fresh start (inputs may have changed): evaluate, bring relations up to
