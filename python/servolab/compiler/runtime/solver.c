@@ -522,29 +522,28 @@ static double max_abs(const double *v)
     return big;
 }
 
-/* The coefficients c_1..c_K of y(tau) on [0, h] into poly[0..K-1], s->npoly = K: the terms
- * after c_K, bounded by |J h|^(k-3) |F| / k! with F = (h f0, h^2 u2, h^3 u3) (infinity norms),
- * are below double precision relative to |x0| + |F|.  npoly = 0 if that takes more than
- * SL_TAYLOR_TERMS terms. */
-static void exp_series(SLSolver *s, double h)
+/* The coefficients c_1..c_K of the series y(tau) = sum_k c_k tau^k of y' = J y + f0 + u2 tau +
+ * u3 tau^2, y(0) = 0, on [0, h] into c[0..K-1] (f0 NULL: zero); returns K: the terms after c_K,
+ * bounded by |J h|^(k-3) |F| / k! with F = (h f0, h^2 u2, h^3 u3) (infinity norms), are below
+ * double precision relative to scale + |F|; 0 if that takes more than SL_TAYLOR_TERMS terms. */
+static int series_terms(const SLSolver *s, double h, const double *f0, const double *u2, const double *u3,
+                        double scale, double (*c)[SL_DIM(NX)])
 {
     int i, j, k, n;
-    double (*c)[SL_DIM(NX)] = s->poly;
-    double nu = s->jnorm * h, f = max_abs(s->k[0]) * h + (max_abs(s->u2) * h + max_abs(s->u3) * h * h) * h;
-    double bound = f, limit = 0x1p-54 * (max_abs(s->x0) + f);
+    double nu = s->jnorm * h, f = (f0 ? max_abs(f0) * h : 0.0) + (max_abs(u2) * h + max_abs(u3) * h * h) * h;
+    double bound = f, limit = 0x1p-54 * (scale + f);
     double jt[SL_DIM(NX) * SL_DIM(NX)], acc[SL_DIM(NX)];
-    s->npoly = 0;
     for (n = 3; n <= SL_TAYLOR_TERMS && bound > limit; n++) bound *= nu / (n + 1);
-    if (n > SL_TAYLOR_TERMS) return;
+    if (n > SL_TAYLOR_TERMS) return 0;
     /* c_k = (J c_(k-1) + forcing) / k by columns of J (rows of its transpose): the states'
      * sums are independent, so the compiler can vectorize them (same order of operations) */
     for (i = 0; i < NX; i++)
         for (j = 0; j < NX; j++) jt[j * NX + i] = s->jac[i * NX + j];
-    for (i = 0; i < NX; i++) c[0][i] = s->k[0][i];
+    for (i = 0; i < NX; i++) c[0][i] = f0 ? f0[i] : 0.0;
     for (k = 2; k <= n; k++) {
         const double *prev = c[k - 2];
         double *cur = c[k - 1], inv = 1.0 / k;
-        const double *forcing = (k == 2) ? s->u2 : (k == 3) ? s->u3 : NULL;
+        const double *forcing = (k == 2) ? u2 : (k == 3) ? u3 : NULL;
         for (i = 0; i < NX; i++) acc[i] = forcing ? forcing[i] : 0.0;
         for (j = 0; j < NX; j++) {
             const double p = prev[j], *col = jt + j * NX;
@@ -552,8 +551,14 @@ static void exp_series(SLSolver *s, double h)
         }
         for (i = 0; i < NX; i++) cur[i] = acc[i] * inv;
     }
-    s->npoly = n;
     (void)j; (void)jt; (void)acc;
+    return n;
+}
+
+/* The step's series x0 + y(tau) with the current f0, u2, u3 into poly, s->npoly = K. */
+static void exp_series(SLSolver *s, double h)
+{
+    s->npoly = series_terms(s, h, s->k[0], s->u2, s->u3, max_abs(s->x0), s->poly);
 }
 
 static void exp_poly_eval(const SLSolver *s, double tau, double *x)
@@ -827,6 +832,43 @@ static int exp_remainder(SLSolver *s, SLModel *m, double t, double tau, const do
 }
 #endif
 
+#if !SL_JACOBIAN_CONSTANT
+/* The corrector on the predictor's series (in poly): by linearity the corrected solution is the
+ * predictor plus the solution of y' = J y + du2 tau + u3 tau^2, y(0) = 0, with the remainder's
+ * interpolation du2 = (4 g_half - g_end) / h, u3 = 2 (g_end - 2 g_half) / h^2; that series (far
+ * smaller forcing: fewer terms to double precision relative to x0) is added to poly term by term,
+ * x1 evaluated from the sum.  The error estimate, the difference to the linear interpolation
+ * (du2 - g_end / h, u3), is a series of its own.  Nonzero if a series needs more than
+ * SL_TAYLOR_TERMS terms. */
+static int exp_correct(SLSolver *s, double h, const double *g_half, const double *g_end, double *err)
+{
+    double du2[SL_DIM(NX)], diff[SL_DIM(NX)], e[SL_DIM(NX)], scale = max_abs(s->x0);
+    int i, k, n;
+    for (i = 0; i < NX; i++) {
+        du2[i] = (4.0 * g_half[i] - g_end[i]) / h;
+        s->u3[i] = 2.0 * (g_end[i] - 2.0 * g_half[i]) / (h * h);
+        diff[i] = du2[i] - g_end[i] / h;
+        s->u2[i] = s->ft[i] + du2[i];
+    }
+    n = series_terms(s, h, NULL, diff, s->u3, scale, s->dpoly);
+    if (n == 0) return 1;
+    for (i = 0; i < NX; i++) {
+        double v = 0.0;
+        for (k = n - 1; k >= 0; k--) v = v * h + s->dpoly[k][i];
+        e[i] = v * h;
+    }
+    n = series_terms(s, h, NULL, du2, s->u3, scale, s->dpoly);
+    if (n == 0) return 1;
+    for (k = s->npoly; k < n; k++) memset(s->poly[k], 0, sizeof s->poly[k]);
+    if (n > s->npoly) s->npoly = n;
+    for (k = 0; k < n; k++)
+        for (i = 0; i < NX; i++) s->poly[k][i] += s->dpoly[k][i];
+    exp_poly_eval(s, h, s->x1);
+    *err = error_norm(s, e);
+    return 0;
+}
+#endif
+
 /* The event indicators at tau after the step start and the states x, from dz/dx and dz/dt:
  * exact for a model affine between events. */
 static void affine_indicators(const SLSolver *s, double tau, const double *x, double *z)
@@ -859,6 +901,7 @@ static int exponential_step(SLSolver *s, SLModel *m, double t, double h, double 
         if (exp_solution(s, 0.5 * h, s->xt)) return 1;
         if (exp_remainder(s, m, t, 0.5 * h, s->xt, g_half)) return -1;
         if (exp_remainder(s, m, t, h, s->x1, g_end)) return -1;
+        if (s->npoly > 0 && exp_correct(s, h, g_half, g_end, err) == 0) return eval_at(s, m, t1, s->x1, s->f1);
         for (i = 0; i < NX; i++) {
             s->u2[i] = s->ft[i] + g_end[i] / h;     /* linear interpolation only: for the error */
             s->u3[i] = 0.0;

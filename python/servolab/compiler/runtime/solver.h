@@ -118,6 +118,11 @@
 #ifndef SL_MODE_SLOTS
 #define SL_MODE_SLOTS 0
 #endif
+#if SL_SOLVER_METHOD == SL_METHOD_EXPONENTIAL && !SL_JACOBIAN_CONSTANT
+#define SL_DPOLY_TERMS SL_TAYLOR_TERMS
+#else
+#define SL_DPOLY_TERMS 1
+#endif
 #ifndef SL_PHI_N
 #define SL_PHI_N 0
 #endif
@@ -194,6 +199,7 @@ typedef struct SLSolver {
     double poly[SL_TAYLOR_TERMS][SL_DIM(NX)];
     double hstep, tstep, jnorm;
     double u2[SL_DIM(NX)], u3[SL_DIM(NX)];
+    double dpoly[SL_DPOLY_TERMS][SL_DIM(NX)];   /* a correction's series (not affine models) */
     long n_mode_hits;
 #if SL_MODE_SLOTS > 0
     unsigned long mode_clock;
