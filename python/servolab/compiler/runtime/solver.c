@@ -1001,7 +1001,7 @@ static int roots_just_before(const SLSolver *s, const SLModel *m, const double *
  * caller brackets with model evaluations), -1 on failure. */
 static int exp_locate(SLSolver *s, SLModel *m, double t0, double h, double t1, double *tev)
 {
-    double a[SL_TAYLOR_TERMS + 1], first[SL_TAYLOR_TERMS + 1], best = h, gap, clear = t0;
+    double a[SL_TAYLOR_TERMS + 1], first[SL_TAYLOR_TERMS + 1], best = h, gap, half, clear = t0;
     double f[SL_DIM(NX)];
     int i, j, k, kfirst = -1, tries;
     if (s->npoly == 0 || !s->jac_valid) return 1;
@@ -1028,20 +1028,19 @@ static int exp_locate(SLSolver *s, SLModel *m, double t0, double h, double t1, d
         if (!SL_JACOBIAN_CONSTANT) memcpy(first, a, sizeof(double) * (size_t)(s->npoly + 1));
     }
     if (kfirst < 0) return 1;
-    /* not affine: the model's root lies on either side of the series' one; aimed a quarter
-     * of the Newton test's window after it, the first evaluation shows the crossing */
-    gap = SL_JACOBIAN_CONSTANT ? 0.0 : 0.125 * fmax(0.5 * SL_EVENT_TOL, 8.0 * DBL_EPSILON * fabs(t1));
+    /* not affine: the bracket's half width; the model's root lies on either side of the
+     * series' one, so the event is aimed a quarter of the Newton test's window (half of it)
+     * after that, where the first evaluation mostly shows the crossing */
+    half = fmax(0.5 * SL_EVENT_TOL, 8.0 * DBL_EPSILON * fabs(t1));
+    gap = SL_JACOBIAN_CONSTANT ? 0.0 : 0.125 * half;
     for (tries = 0; tries < 6; tries++) {
-        double te = t0 + best + gap, step = 0.0, slope = 0.0, half = 0.5 * SL_EVENT_TOL;
+        double te = t0 + best + gap, step = 0.0, slope = 0.0;
         if (te >= t1) te = t1;
         exponential_dense(s, (te - t0) / h, s->xt);
         if (te == t1) copy_x(s->xt, s->x1);
         if (eval_at(s, m, te, s->xt, f)) return -1;
         model_event_indicators(m, s->zt);
-        if (!SL_JACOBIAN_CONSTANT) {
-            half = fmax(half, 8.0 * DBL_EPSILON * fabs(t1));
-            poly_value(first, s->npoly, te - t0, &slope);
-        }
+        if (!SL_JACOBIAN_CONSTANT) poly_value(first, s->npoly, te - t0, &slope);
         if (crossed(m, s->z0, s->zt)) {
             /* not affine: a Newton step from the model's values at te must place the root of
              * every crossed indicator less than half a bracket before te; else the bracket's
