@@ -526,19 +526,23 @@ static double max_abs(const double *v)
  * u3 tau^2, y(0) = 0, on [0, h] into c[0..K-1] (f0 NULL: zero); returns K: the terms after c_K,
  * bounded by |J h|^(k-3) |F| / k! with F = (h f0, h^2 u2, h^3 u3) (infinity norms), are below
  * double precision relative to scale + |F|; 0 if that takes more than SL_TAYLOR_TERMS terms. */
-static int series_terms(const SLSolver *s, double h, const double *f0, const double *u2, const double *u3,
+static int series_terms(SLSolver *s, double h, const double *f0, const double *u2, const double *u3,
                         double scale, double (*c)[SL_DIM(NX)])
 {
     int i, j, k, n;
     double nu = s->jnorm * h, f = (f0 ? max_abs(f0) * h : 0.0) + (max_abs(u2) * h + max_abs(u3) * h * h) * h;
-    double bound = f, limit = 0x1p-54 * (scale + f);
-    double jt[SL_DIM(NX) * SL_DIM(NX)], acc[SL_DIM(NX)];
+    double bound = f, limit = 0x1p-54 * (scale + f), acc[SL_DIM(NX)];
+    if (SL_JT_N < NX) return 0;   /* not compiled for the exponential method */
     for (n = 3; n <= SL_TAYLOR_TERMS && bound > limit; n++) bound *= nu / (n + 1);
     if (n > SL_TAYLOR_TERMS) return 0;
-    /* c_k = (J c_(k-1) + forcing) / k by columns of J (rows of its transpose): the states'
-     * sums are independent, so the compiler can vectorize them (same order of operations) */
-    for (i = 0; i < NX; i++)
-        for (j = 0; j < NX; j++) jt[j * NX + i] = s->jac[i * NX + j];
+    /* c_k = (J c_(k-1) + forcing) / k by columns of J (rows of its transpose, kept per
+     * Jacobian): the states' sums are independent, so the compiler can vectorize them (same
+     * order of operations) */
+    if (s->jt_version != s->jac_version || !s->jt_version) {
+        for (i = 0; i < NX; i++)
+            for (j = 0; j < NX; j++) s->jt[j * NX + i] = s->jac[i * NX + j];
+        s->jt_version = s->jac_version;
+    }
     for (i = 0; i < NX; i++) c[0][i] = f0 ? f0[i] : 0.0;
     for (k = 2; k <= n; k++) {
         const double *prev = c[k - 2];
@@ -546,12 +550,12 @@ static int series_terms(const SLSolver *s, double h, const double *f0, const dou
         const double *forcing = (k == 2) ? u2 : (k == 3) ? u3 : NULL;
         for (i = 0; i < NX; i++) acc[i] = forcing ? forcing[i] : 0.0;
         for (j = 0; j < NX; j++) {
-            const double p = prev[j], *col = jt + j * NX;
+            const double p = prev[j], *col = s->jt + j * NX;
             for (i = 0; i < NX; i++) acc[i] += col[i] * p;
         }
         for (i = 0; i < NX; i++) cur[i] = acc[i] * inv;
     }
-    (void)j; (void)jt; (void)acc;
+    (void)j; (void)acc;
     return n;
 }
 
@@ -1029,8 +1033,8 @@ static int exp_locate(SLSolver *s, SLModel *m, double t0, double h, double t1, d
     }
     if (kfirst < 0) return 1;
     /* not affine: the bracket's half width; the model's root lies on either side of the
-     * series' one, so the event is aimed a quarter of the Newton test's window (half of it)
-     * after that, where the first evaluation mostly shows the crossing */
+     * series' one, so the event is aimed half of the Newton test's window (below) after that,
+     * where the first evaluation mostly shows the crossing */
     half = fmax(0.5 * SL_EVENT_TOL, 8.0 * DBL_EPSILON * fabs(t1));
     gap = SL_JACOBIAN_CONSTANT ? 0.0 : 0.125 * half;
     for (tries = 0; tries < 6; tries++) {
@@ -1043,10 +1047,11 @@ static int exp_locate(SLSolver *s, SLModel *m, double t0, double h, double t1, d
         if (!SL_JACOBIAN_CONSTANT) poly_value(first, s->npoly, te - t0, &slope);
         if (crossed(m, s->z0, s->zt)) {
             /* not affine: a Newton step from the model's values at te must place the root of
-             * every crossed indicator less than half a bracket before te; else the bracket's
-             * left end must not show the crossing */
+             * every crossed indicator less than a quarter of the bracket's half width before te
+             * (dz/dx may be a few steps old: a slope off by up to 4x still puts the root inside
+             * the bracket); else the bracket's left end must not show the crossing */
             double ta = te - half;
-            if (!SL_JACOBIAN_CONSTANT && ta > clear && !roots_just_before(s, m, f, 0.5 * half)) {
+            if (!SL_JACOBIAN_CONSTANT && ta > clear && !roots_just_before(s, m, f, 0.25 * half)) {
                 exponential_dense(s, (ta - t0) / h, s->xt);
                 if (eval_at(s, m, ta, s->xt, NULL)) return -1;
                 model_event_indicators(m, s->zt);

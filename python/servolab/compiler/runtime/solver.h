@@ -118,9 +118,18 @@
 #ifndef SL_MODE_SLOTS
 #define SL_MODE_SLOTS 0
 #endif
-#if SL_SOLVER_METHOD == SL_METHOD_EXPONENTIAL && !SL_JACOBIAN_CONSTANT
+/* Work arrays of the exponential method's series, only where the model asks for the method:
+ * J's transpose and a correction's series (not affine models).  Elsewhere a method switched to
+ * the exponential one at run time takes no series (as no matrix exponential). */
+#if SL_SOLVER_METHOD == SL_METHOD_EXPONENTIAL
+#define SL_JT_N NX
+#if !SL_JACOBIAN_CONSTANT
 #define SL_DPOLY_TERMS SL_TAYLOR_TERMS
+#endif
 #else
+#define SL_JT_N 0
+#endif
+#ifndef SL_DPOLY_TERMS
 #define SL_DPOLY_TERMS 1
 #endif
 #ifndef SL_PHI_N
@@ -200,6 +209,8 @@ typedef struct SLSolver {
     double hstep, tstep, jnorm;
     double u2[SL_DIM(NX)], u3[SL_DIM(NX)];
     double dpoly[SL_DPOLY_TERMS][SL_DIM(NX)];   /* a correction's series (not affine models) */
+    double jt[SL_DIM(SL_JT_N) * SL_DIM(SL_JT_N)];  /* J transposed, of the Jacobian jt_version */
+    unsigned long jt_version;
     long n_mode_hits;
 #if SL_MODE_SLOTS > 0
     unsigned long mode_clock;
