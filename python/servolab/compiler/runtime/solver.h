@@ -33,7 +33,8 @@
  * Selection: the compile-time macro SL_SOLVER_METHOD (e.g. in config.h;
  * default SL_METHOD_DOPRI5) gives the value that sl_solver_init stores in
  * SLSolver.method; changing s->method after sl_solver_init (before the
- * next sl_solver_integrate) selects the method at run time.
+ * next sl_solver_integrate) selects the method at run time (the exponential
+ * one only in builds for it: its work arrays are sized there).
  *
  * Tolerances: rtol is the relative tolerance from fmi2SetupExperiment (or
  * DEFAULT_TOLERANCE).  The absolute tolerance of every state is
