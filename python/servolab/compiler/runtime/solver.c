@@ -766,7 +766,7 @@ static int exp_jacobian(SLSolver *s, SLModel *m, double t)
     const double rel_dx = SL_JACOBIAN_CONSTANT ? 1e-2 : sqrt(DBL_EPSILON);
     const double dt = SL_JACOBIAN_CONSTANT ? 1e-4 * fmax(1.0, fabs(t)) : 0.0;
 #if SL_MODE_SLOTS > 0
-    double key[SL_DIM(NKEY)];
+    double key[SL_DIM(NKEY)] = {0.0};
     SLModeEntry *e = NULL, *slot = &s->modes[0];
     int q;
     model_mode_key(m, key);
@@ -838,21 +838,20 @@ static int exp_remainder(SLSolver *s, SLModel *m, double t, double tau, const do
 
 #if !SL_JACOBIAN_CONSTANT
 /* The corrector on the predictor's series (in poly): by linearity the corrected solution is the
- * predictor plus the solution of y' = J y + du2 tau + u3 tau^2, y(0) = 0, with the remainder's
- * interpolation du2 = (4 g_half - g_end) / h, u3 = 2 (g_end - 2 g_half) / h^2; that series (far
- * smaller forcing: fewer terms to double precision relative to x0) is added to poly term by term,
- * x1 evaluated from the sum.  The error estimate, the difference to the linear interpolation
- * (du2 - g_end / h, u3), is a series of its own.  Nonzero if a series needs more than
- * SL_TAYLOR_TERMS terms. */
-static int exp_correct(SLSolver *s, double h, const double *g_half, const double *g_end, double *err)
+ * predictor plus the solution of y' = J y + du2 tau + u3 tau^2, y(0) = 0 (the remainder's
+ * interpolation); that series (far smaller forcing: fewer terms to double precision relative to
+ * x0) is added to poly term by term, x1 evaluated from the sum.  The error estimate, the
+ * difference to the linear interpolation (forcing lin tau), is the series of (du2 - lin, u3).
+ * Nonzero if a series needs more than SL_TAYLOR_TERMS terms. */
+static int exp_correct(SLSolver *s, double h, const double *du2, const double *u3, const double *lin,
+                       double *err)
 {
-    double du2[SL_DIM(NX)], diff[SL_DIM(NX)], e[SL_DIM(NX)], scale = max_abs(s->x0);
+    double diff[SL_DIM(NX)], e[SL_DIM(NX)], scale = max_abs(s->x0);
     int i, k, n;
     for (i = 0; i < NX; i++) {
-        du2[i] = (4.0 * g_half[i] - g_end[i]) / h;
-        s->u3[i] = 2.0 * (g_end[i] - 2.0 * g_half[i]) / (h * h);
-        diff[i] = du2[i] - g_end[i] / h;
+        diff[i] = du2[i] - lin[i];
         s->u2[i] = s->ft[i] + du2[i];
+        s->u3[i] = u3[i];
     }
     n = series_terms(s, h, NULL, diff, s->u3, scale, s->dpoly);
     if (n == 0) return 1;
@@ -902,18 +901,25 @@ static int exponential_step(SLSolver *s, SLModel *m, double t, double h, double 
          * the linear term a, which the interpolation captures. */
         int i;
         double *g_half = s->k[1], *g_end = s->k[2], *linear = s->k[3];
+        double *du2 = s->k[4], *u3 = s->k[5], *lin = s->k[6];
         if (exp_solution(s, 0.5 * h, s->xt)) return 1;
         if (exp_remainder(s, m, t, 0.5 * h, s->xt, g_half)) return -1;
         if (exp_remainder(s, m, t, h, s->x1, g_end)) return -1;
-        if (s->npoly > 0 && exp_correct(s, h, g_half, g_end, err) == 0) return eval_at(s, m, t1, s->x1, s->f1);
         for (i = 0; i < NX; i++) {
-            s->u2[i] = s->ft[i] + g_end[i] / h;     /* linear interpolation only: for the error */
+            du2[i] = (4.0 * g_half[i] - g_end[i]) / h;
+            u3[i] = 2.0 * (g_end[i] - 2.0 * g_half[i]) / (h * h);
+            lin[i] = g_end[i] / h;                  /* linear interpolation only: for the error */
+        }
+        if (s->npoly > 0 && exp_correct(s, h, du2, u3, lin, err) == 0) return eval_at(s, m, t1, s->x1, s->f1);
+        /* the predictor was no series: propagate both interpolations in full */
+        for (i = 0; i < NX; i++) {
+            s->u2[i] = s->ft[i] + lin[i];
             s->u3[i] = 0.0;
         }
         if (exp_propagate(s, h, linear)) return 1;
         for (i = 0; i < NX; i++) {
-            s->u2[i] = s->ft[i] + (4.0 * g_half[i] - g_end[i]) / h;
-            s->u3[i] = 2.0 * (g_end[i] - 2.0 * g_half[i]) / (h * h);
+            s->u2[i] = s->ft[i] + du2[i];
+            s->u3[i] = u3[i];
         }
         if (exp_propagate(s, h, s->x1)) return 1;
         for (i = 0; i < NX; i++) linear[i] = s->x1[i] - linear[i];
