@@ -75,9 +75,37 @@ done:
     return status;
 }
 
-/* Solve A x = b with the factors from a successful sl_lu_factor; b is
- * overwritten by x.  LU and piv are not changed (any number of right-hand
- * sides). */
+/* sl_lu_factor and sl_lu_solve for n = 2 written out (a planar arm's mass matrix, solved at
+ * every evaluation): the same operations, tests and result codes, a tenth of the instructions
+ * of the loops over n. */
+static int solve_2(double *A, double *b)
+{
+    double a0 = fabs(A[0]), a1 = fabs(A[1]), a2 = fabs(A[2]), a3 = fabs(A[3]);
+    double s0, s1, l, tmp;
+    const double thresh = 2.0 * DBL_EPSILON;
+    if (!(a0 <= DBL_MAX && a1 <= DBL_MAX && a2 <= DBL_MAX && a3 <= DBL_MAX)) return 1;
+    if ((a0 == 0.0 && a1 == 0.0) || (a2 == 0.0 && a3 == 0.0)) return 1;
+    s0 = 1.0 / (a1 > a0 ? a1 : a0);
+    s1 = 1.0 / (a3 > a2 ? a3 : a2);
+    if (a2 * s1 > a0 * s0) {       /* interchange the rows */
+        if (!(a2 * s1 > thresh)) return 1;
+        tmp = A[0]; A[0] = A[2]; A[2] = tmp;
+        tmp = A[1]; A[1] = A[3]; A[3] = tmp;
+        tmp = b[0]; b[0] = b[1]; b[1] = tmp;
+        s1 = s0;
+    } else if (!(a0 * s0 > thresh)) {
+        return 1;
+    }
+    l = A[2] / A[0];
+    A[2] = l;
+    if (l != 0.0) A[3] -= l * A[1];
+    if (!(fabs(A[3]) * s1 > thresh)) return 2;
+    b[1] -= l * b[0];
+    b[1] = b[1] / A[3];
+    b[0] = (b[0] - A[1] * b[1]) / A[0];
+    return 0;
+}
+
 /* Solve A x = b in place (see model.h): A is overwritten by its LU factors,
  * b by the solution.  Returns 0, or the nonzero code of sl_lu_factor. */
 int sl_solve_linear(int n, double *A, double *b)
@@ -85,6 +113,7 @@ int sl_solve_linear(int n, double *A, double *b)
     int piv_stack[SL_LINALG_STACK_N];
     int *piv = piv_stack;
     int status;
+    if (n == 2) return solve_2(A, b);
     if (n <= 0) return 0;
     if (n > SL_LINALG_STACK_N) {
         piv = (int *)malloc(sizeof(int) * (size_t)n);

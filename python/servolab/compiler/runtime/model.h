@@ -38,6 +38,9 @@
 #ifndef NLP
 #define NLP 0 /* pivot indices of their LU factors (n per slot) */
 #endif
+#ifndef NH
+#define NH 0 /* subexpressions of the evaluation constant between events (SLModel.held) */
+#endif
 
 /* Symbols shared between the runtime's and the generated C files but not
  * part of the FMI API: static, as the FMU is one translation unit (fmu.c
@@ -78,7 +81,8 @@ typedef struct SLModel {
     int warned[SL_DIM(NA)];
     /* Linear systems whose matrix only changes at events (switch modes,
      * parameters) keep the LU factors of their last few matrices here
-     * (sl_lu_cache): a mode seen before is not factored again. */
+     * (sl_lu_cache): a mode seen before is not factored again.  Emptied when the
+     * parameters are computed (what is kept with the factors may read them). */
     double lu[SL_DIM(NLU)];
     int lu_piv[SL_DIM(NLP)];
     unsigned long lu_stamp[SL_DIM(NLS)];   /* 0: empty slot, else lu_clock at its last use */
@@ -92,6 +96,9 @@ typedef struct SLModel {
      * next model_evaluate_derivatives: set by the runtime when it sets or restores values, by
      * the generated code when those change. */
     int held_stale;
+    /* The subexpressions of the evaluation that only change at events (products of parameters
+     * in a mass matrix, a gate's selected value), computed with the held values above. */
+    double held[SL_DIM(NH)];
     /* Set by model_update_relations when its when-clauses left the derivative part
      * evaluated at the values it returns with (cleared by the runtime before the call). */
     int evaluated;
@@ -228,13 +235,13 @@ static inline int sl_same_entries(const double *a, const double *v, int nv)
 }
 
 /* The cache slot of linear system `system`, of its `slots` slots from stamp index `stamp` at
- * base (each: the nv varying matrix entries, then n*n LU factors), for the matrix with
- * varying entries v: the slot used last or another with the same entries (*fresh = 0), or
- * the least recently used one with v stored in it (*fresh = 1: fill and factor its LU part). */
-static inline int sl_lu_cache(SLModel *m, int system, int stamp, int slots, double *base, int nv,
-                              int n, const double *v, int *fresh)
+ * base (each `stride` doubles: the nv varying matrix entries, then n*n LU factors, then what
+ * the generated code keeps with them), for the matrix with varying entries v: the slot used
+ * last or another with the same entries (*fresh = 0), or the least recently used one with v
+ * stored in it (*fresh = 1: fill and factor its LU part). */
+static inline int sl_lu_cache(SLModel *m, int system, int stamp, int slots, double *base, int stride,
+                              int nv, const double *v, int *fresh)
 {
-    const int stride = nv + n * n;
     unsigned long *st = m->lu_stamp + stamp;
     int j, k = m->lu_last[system], oldest = 0;
     *fresh = 0;
