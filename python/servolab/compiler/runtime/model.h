@@ -17,6 +17,8 @@
 #ifndef SERVOLAB_MODEL_H
 #define SERVOLAB_MODEL_H
 
+#include <float.h>
+#include <math.h>
 #include <stddef.h>
 #include "config.h" /* generated: MODEL_IDENTIFIER, INSTANTIATION_TOKEN, NR, NX, NZ */
 
@@ -81,7 +83,8 @@ typedef struct SLModel {
     int warned[SL_DIM(NA)];
     /* Linear systems whose matrix only changes at events (switch modes,
      * parameters) keep the LU factors of their last few matrices here
-     * (sl_lu_cache): a mode seen before is not factored again. */
+     * (sl_lu_cache): a mode seen before is not factored again.  Emptied when the
+     * parameters are computed (what is kept with the factors may read them). */
     double lu[SL_DIM(NLU)];
     int lu_piv[SL_DIM(NLP)];
     unsigned long lu_stamp[SL_DIM(NLS)];   /* 0: empty slot, else lu_clock at its last use */
@@ -224,6 +227,13 @@ static inline void sl_lu_solve(int n, const double *LU, const int *piv, double *
     }
 }
 
+/* A sum of terms of total size `size` (the sum of their magnitudes): zero where it cancels to
+ * within rounding, as the exact solve it stands for gives. */
+static inline double sl_cancelled(double sum, double size)
+{
+    return fabs(sum) <= 8.0 * DBL_EPSILON * size ? 0.0 : sum;
+}
+
 static inline int sl_same_entries(const double *a, const double *v, int nv)
 {
     int j;
@@ -234,13 +244,13 @@ static inline int sl_same_entries(const double *a, const double *v, int nv)
 }
 
 /* The cache slot of linear system `system`, of its `slots` slots from stamp index `stamp` at
- * base (each: the nv varying matrix entries, then n*n LU factors), for the matrix with
- * varying entries v: the slot used last or another with the same entries (*fresh = 0), or
- * the least recently used one with v stored in it (*fresh = 1: fill and factor its LU part). */
-static inline int sl_lu_cache(SLModel *m, int system, int stamp, int slots, double *base, int nv,
-                              int n, const double *v, int *fresh)
+ * base (each `stride` doubles: the nv varying matrix entries, then n*n LU factors, then what
+ * the generated code keeps with them), for the matrix with varying entries v: the slot used
+ * last or another with the same entries (*fresh = 0), or the least recently used one with v
+ * stored in it (*fresh = 1: fill and factor its LU part). */
+static inline int sl_lu_cache(SLModel *m, int system, int stamp, int slots, double *base, int stride,
+                              int nv, const double *v, int *fresh)
 {
-    const int stride = nv + n * n;
     unsigned long *st = m->lu_stamp + stamp;
     int j, k = m->lu_last[system], oldest = 0;
     *fresh = 0;
