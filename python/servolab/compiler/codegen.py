@@ -324,8 +324,10 @@ def generate_model_c(model):
     Returns
     -------
     str
-        C source implementing ``runtime/model.h``.  Model names appear only
-        as escaped string literals (:func:`c_string`) and sanitized comments
+        C source implementing ``runtime/model.h`` (with ``SL_SOLVER_UNIT``
+        defined, only the tables and functions the solver reads: see
+        ``runtime/fmu.c``).  Model names appear only as escaped string
+        literals (:func:`c_string`) and sanitized comments
         (:func:`c_comment`); variables as ``V(<value reference>)``.
     """
     names = {v.symbol: f"V({v.vr})" for v in model.variables}
@@ -359,6 +361,26 @@ def generate_model_c(model):
     out.append(_array("unsigned char", "sl_var_causality",
                       [_CAUSALITY_CODE[v.causality] for v in model.variables], 4))
     out.append(_array("char *const", "sl_var_name", [c_string(v.name) for v in model.variables], 4))
+
+    # events: a relation on time alone (a PWM edge) is a time event, its indicator a constant sign
+    instants = time_relations(model)
+    body = [f"    z[{k}] = m->rel[{k}] ? 1.0 : -1.0;" if instants[k] else f"    z[{k}] = {c(rel.indicator)};"
+            for k, rel in enumerate(model.relations)]
+    if not body:
+        body = ["    (void)m;", "    (void)z;"]
+    out.append("void model_event_indicators(const SLModel *m, double *z)\n{\n" + "\n".join(body) + "\n}\n")
+
+    body = ["    double next = 1e300, t;"]
+    for instant in filter(None, instants):
+        body.append(f"    t = {c(instant.time)};")
+        body.append("    if (t > m->time && t < next) next = t;")
+    body.append("    (void)t;")
+    body.append("    (void)m;")
+    body.append("    return next;")
+    out.append("double model_next_time_event(const SLModel *m)\n{\n" + "\n".join(body) + "\n}\n")
+    exponential = model.experiment.get("solver") == "exponential"
+    out.append(_mode_key(model, c, exponential))
+    out.append("#ifndef SL_SOLVER_UNIT  /* fmu.c's solver unit reads only the above */\n")
     out.append(_start_table(model))
 
     # parameters
@@ -395,25 +417,8 @@ def generate_model_c(model):
     body.append("    return 0;")
     out.append("int model_check_initial_values(SLModel *m)\n{\n" + "\n".join(body) + "\n}\n")
 
-    # events: a relation on time alone (a PWM edge) is a time event, its indicator a constant sign
-    instants = time_relations(model)
-    body = [f"    z[{k}] = m->rel[{k}] ? 1.0 : -1.0;" if instants[k] else f"    z[{k}] = {c(rel.indicator)};"
-            for k, rel in enumerate(model.relations)]
-    if not body:
-        body = ["    (void)m;", "    (void)z;"]
-    out.append("void model_event_indicators(const SLModel *m, double *z)\n{\n" + "\n".join(body) + "\n}\n")
     out.append(_update_relations(model, c, vr, instants))
-
-    body = ["    double next = 1e300, t;"]
-    for instant in filter(None, instants):
-        body.append(f"    t = {c(instant.time)};")
-        body.append("    if (t > m->time && t < next) next = t;")
-    body.append("    (void)t;")
-    body.append("    (void)m;")
-    body.append("    return next;")
-    out.append("double model_next_time_event(const SLModel *m)\n{\n" + "\n".join(body) + "\n}\n")
-    exponential = model.experiment.get("solver") == "exponential"
-    out.append(_mode_key(model, c, exponential))
+    out.append("#endif  /* SL_SOLVER_UNIT */\n")
     return "\n".join(out)
 
 

@@ -7,6 +7,7 @@ timestamp, and the GUID is a hash of the sources, so the same Modelica
 sources give a byte-identical FMU.
 """
 
+import contextlib
 import hashlib
 import os
 import platform
@@ -34,6 +35,8 @@ RUNTIME_DIR = Path(__file__).with_name("runtime")
 _RUNTIME_SOURCES = ("fmu.c", "fmi2.c", "solver.c", "linalg.c", "nonlinear.c")
 #: The one translation unit (it includes the other .c files): what is compiled and listed.
 _UNIT = "fmu.c"
+#: Its parts (SL_UNIT in runtime/fmu.c) that servolab's own build compiles in parallel.
+_SPLIT_UNITS = (1, 2)
 _RUNTIME_HEADERS = ("model.h", "solver.h")
 _FMI_HEADERS = ("fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.h")
 _ZIP_DATE = (1980, 1, 1, 0, 0, 0)
@@ -197,26 +200,36 @@ def _with_function_prefix(header):
                                                       "As in the FMI 2.0 standard headers (servolab).")
 
 
-def _compile(sources_dir, c_files, output):
+def _compile(sources_dir, output):
     cc = _find_compiler()
-    # Object files get fixed names and no build-id is written, so the same
-    # sources link to a byte-identical library; only the fmi2 API is exported.
+    # The units compile at once (on a second core) and link into the library that the single
+    # unit gives, but for the calls between them.  Object files get fixed names and no build-id
+    # is written, so the same sources link to a byte-identical library; only the fmi2 API is
+    # exported.
     flags = ["-std=c99", "-O2", "-fPIC", "-fvisibility=hidden", "-I."]
-    objects = []
-    commands = []
-    for c_file in c_files:
-        obj = Path(c_file).with_suffix(".o").name
-        commands.append([cc, *flags, "-c", c_file, "-o", obj])
-        objects.append(obj)
-    commands.append([cc, "-shared", "-Wl,--build-id=none", "-o", str(output), *objects, "-lm"])
-    for cmd in commands:
-        try:
-            proc = subprocess.run(cmd, cwd=sources_dir, capture_output=True, text=True)
-        except OSError as exc:
-            raise ToolchainError(f"cannot run the C compiler {cc}: {exc}") from None
-        if proc.returncode != 0:
-            raise ToolchainError(f"C compiler failed ({' '.join(cmd[:1] + cmd[-3:])}):\n"
-                                 f"{proc.stderr.strip()[:4000]}")
+    objects = [f"unit{k}.o" for k in _SPLIT_UNITS]
+    _run_compiler(cc, [[cc, *flags, f"-DSL_UNIT={k}", "-c", _UNIT, "-o", obj]
+                       for k, obj in zip(_SPLIT_UNITS, objects, strict=True)], sources_dir)
+    _run_compiler(cc, [[cc, "-shared", "-Wl,--build-id=none", "-o", str(output), *objects, "-lm"]],
+                  sources_dir)
+
+
+def _run_compiler(cc, commands, cwd):
+    """Run the compiler `commands` (argument lists) in `cwd` all at once and wait for them."""
+    with contextlib.ExitStack() as stack:
+        runs = []
+        for cmd in commands:
+            err = stack.enter_context(tempfile.TemporaryFile())
+            try:
+                proc = subprocess.Popen(cmd, cwd=cwd, stdout=subprocess.DEVNULL, stderr=err)
+            except OSError as exc:
+                raise ToolchainError(f"cannot run the C compiler {cc}: {exc}") from None
+            runs.append((cmd, err, stack.enter_context(proc)))   # on leaving: waited for
+        for cmd, err, proc in runs:
+            if proc.wait() != 0:
+                err.seek(0)
+                raise ToolchainError(f"C compiler failed ({' '.join(cmd[:1] + cmd[-3:])}):\n"
+                                     f"{err.read().decode(errors='replace').strip()[:4000]}")
 
 
 def check_out_dir(out_dir):
@@ -348,8 +361,7 @@ def build_fmu(path, model, out_dir, *, stamp=None):
     if stamp is None:
         stamp = inputs_digest(path, model)
     compiled, files, guid, nominals = run_deep(_compile_model, path, model, identifier)
-    c_files = [_UNIT]
-    xml = model_description_xml(compiled, guid, c_files,
+    xml = model_description_xml(compiled, guid, [_UNIT],
                                 f"servolab {__version__} (rumoca {RUMOCA_VERSION})",
                                 version=library_version(path, model), nominals=nominals)
     folder, ext = platform_folder()
@@ -361,7 +373,7 @@ def build_fmu(path, model, out_dir, *, stamp=None):
         for name, text in files.items():
             (src / name).write_text(text)
         library = Path(tmp) / (identifier + ext)
-        _compile(src, c_files, library)
+        _compile(src, library)
         entries = [("modelDescription.xml", xml.encode())]
         entries += [(f"sources/{n}", files[n].encode()) for n in sorted(files)]
         entries.append((f"binaries/{folder}/{identifier}{ext}", library.read_bytes()))

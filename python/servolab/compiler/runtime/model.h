@@ -42,11 +42,30 @@
 /* Symbols shared between the runtime's and the generated C files but not
  * part of the FMI API: static, as the FMU is one translation unit (fmu.c
  * includes the other files), so they are neither exported nor visible to
- * other FMUs linked into the same program.  Not every model uses every one. */
+ * other FMUs linked into the same program.  Not every model uses every one.
+ * servolab's own build compiles fmu.c as two units (SL_UNIT, see fmu.c): the
+ * SL_INTERNAL symbols, those one unit calls in the other, are then global
+ * but hidden; the SL_UNIT_LOCAL ones stay static, compiled into each unit
+ * that uses them, so that the optimizer still sees all their callers (and
+ * the solver's loops over the tables unroll with the entries known). */
 #if defined(__GNUC__) || defined(__clang__)
-#define SL_INTERNAL static __attribute__((unused))
+#define SL_UNIT_LOCAL static __attribute__((unused))
 #else
-#define SL_INTERNAL static
+#define SL_UNIT_LOCAL static
+#endif
+#if defined(SL_UNIT)
+#define SL_INTERNAL extern __attribute__((visibility("hidden")))
+#else
+#define SL_INTERNAL SL_UNIT_LOCAL
+#endif
+
+/* The generated functions off the solver's path (initialization, the outputs at communication
+ * points): GCC's -O1 takes a fraction of -O2's time on their long straight-line code, for code
+ * about as fast. */
+#if defined(__GNUC__) && !defined(__clang__)
+#define SL_COLD __attribute__((cold, optimize("O1")))
+#else
+#define SL_COLD
 #endif
 
 /* Keep arrays non-empty so models without states or events compile. */
@@ -100,23 +119,23 @@ typedef struct SLModel {
 } SLModel;
 
 /* Tables generated in model.c */
-SL_INTERNAL const unsigned int sl_state_vr[SL_DIM(NX)];      /* value reference of each state x[i] */
-SL_INTERNAL const unsigned int sl_derivative_vr[SL_DIM(NX)]; /* value reference of der(x[i]) */
-SL_INTERNAL const unsigned char sl_var_type[SL_DIM(NR)];     /* SLType of r[vr] */
-SL_INTERNAL const unsigned char sl_var_causality[SL_DIM(NR)];/* SLCausality of r[vr] */
-SL_INTERNAL const char *const sl_var_name[SL_DIM(NR)];       /* Modelica name of r[vr], for messages */
+SL_UNIT_LOCAL const unsigned int sl_state_vr[SL_DIM(NX)];      /* value reference of each state x[i] */
+SL_UNIT_LOCAL const unsigned int sl_derivative_vr[SL_DIM(NX)]; /* value reference of der(x[i]) */
+SL_UNIT_LOCAL const unsigned char sl_var_type[SL_DIM(NR)];     /* SLType of r[vr] */
+SL_UNIT_LOCAL const unsigned char sl_var_causality[SL_DIM(NR)];/* SLCausality of r[vr] */
+SL_UNIT_LOCAL const char *const sl_var_name[SL_DIM(NR)];       /* Modelica name of r[vr], for messages */
 /* How each row of df/dx (per state derivative) and of dz/dx (per event indicator) depends on
  * the mode between events: SL_ROW_SHARED if what it reads involves no discrete variable or
  * relation (the row is the same in every mode), SL_ROW_AFFINE if it is affine in the states and
  * time (the row is constant within a mode). */
 #define SL_ROW_SHARED 1
 #define SL_ROW_AFFINE 2
-SL_INTERNAL const unsigned char sl_jacobian_rows[SL_DIM(NX)];
-SL_INTERNAL const unsigned char sl_indicator_rows[SL_DIM(NZ)];
+SL_UNIT_LOCAL const unsigned char sl_jacobian_rows[SL_DIM(NX)];
+SL_UNIT_LOCAL const unsigned char sl_indicator_rows[SL_DIM(NZ)];
 
 /* Set every variable to its start value / default (the values after
  * fmi2Instantiate and fmi2Reset). */
-SL_INTERNAL void model_set_start_values(SLModel *m);
+SL_UNIT_LOCAL SL_COLD void model_set_start_values(SLModel *m);
 
 /* Compute calculated parameters and start values bound to parameter
  * expressions from the current parameter values, then check parameter
@@ -124,31 +143,31 @@ SL_INTERNAL void model_set_start_values(SLModel *m);
  * fmi2EnterInitializationMode so getters see consistent values).
  * Returns 0 on success; on a bad parameter it logs through sl_log_error and
  * returns nonzero. */
-SL_INTERNAL int model_compute_parameters(SLModel *m);
+SL_UNIT_LOCAL SL_COLD int model_compute_parameters(SLModel *m);
 
 /* From time, states, inputs, parameters and the frozen relations rel[],
  * compute the derivatives, everything the event indicators and the
  * assertions read, and the nonlinear systems (the part the solver needs at
  * every evaluation), and check the assertions.
  * Returns 0 on success, nonzero on failure (already logged). */
-SL_INTERNAL int model_evaluate_derivatives(SLModel *m);
+SL_UNIT_LOCAL int model_evaluate_derivatives(SLModel *m);
 
 /* The rest of r -- outputs and aliases nothing reads during integration --
  * from the values of the last model_evaluate_derivatives() (same time,
  * states, inputs and relations).  The runtime calls it only when the
  * variables are read: getters, communication points, event iteration.
  * Returns 0 on success, nonzero on failure (already logged). */
-SL_INTERNAL int model_evaluate_outputs(SLModel *m);
+SL_UNIT_LOCAL SL_COLD int model_evaluate_outputs(SLModel *m);
 
 /* Both: every variable of r from time, states, inputs, parameters and rel[]. */
-SL_INTERNAL int model_evaluate(SLModel *m);
+SL_UNIT_LOCAL int model_evaluate(SLModel *m);
 
 /* Event indicators from the values computed by the last
  * model_evaluate_derivatives() (or model_evaluate());
  * z[k] belongs to relation k.  For a relation that is currently true the
  * indicator is positive, for one that is false it is negative or zero,
  * and a sign change means the relation would change. */
-SL_INTERNAL void model_event_indicators(const SLModel *m, double *z);
+SL_UNIT_LOCAL void model_event_indicators(const SLModel *m, double *z);
 
 /* One event iteration step: set pre(x) = x for the discrete variables,
  * evaluate every relation from the current variables (what they and the
@@ -158,31 +177,31 @@ SL_INTERNAL void model_event_indicators(const SLModel *m, double *z);
  * left the model evaluated at the final values).  Returns the number of
  * relations and discrete variables that changed; the runtime repeats
  * model_evaluate_derivatives + model_update_relations until it returns 0. */
-SL_INTERNAL int model_update_relations(SLModel *m);
+SL_UNIT_LOCAL int model_update_relations(SLModel *m);
 
 /* After initialization: check that every variable with a fixed start value
  * that is not a state (an alias or a dummy state of index reduction) got
  * that value from the states.  Returns 0, or nonzero after logging which
  * start value is inconsistent. */
-SL_INTERNAL int model_check_initial_values(SLModel *m);
+SL_UNIT_LOCAL SL_COLD int model_check_initial_values(SLModel *m);
 
 /* Earliest time event strictly after m->time, or a value >= 1e300 if none. */
-SL_INTERNAL double model_next_time_event(const SLModel *m);
+SL_UNIT_LOCAL double model_next_time_event(const SLModel *m);
 
 /* For a model affine between events: the NKEY values (discrete variables, relations) that
  * select its matrices df/dx, df/dt and those of the event indicators, from the last
  * evaluation.  Two evaluations with equal keys have equal matrices. */
-SL_INTERNAL void model_mode_key(const SLModel *m, double *key);
+SL_UNIT_LOCAL void model_mode_key(const SLModel *m, double *key);
 
 /* Provided by the runtime for the generated code. */
 SL_INTERNAL void sl_log_error(SLModel *m, const char *fmt, ...);
-SL_INTERNAL void sl_log_warning(SLModel *m, const char *fmt, ...);
+SL_UNIT_LOCAL void sl_log_warning(SLModel *m, const char *fmt, ...);
 /* Solve A x = b in place (A is n*n row-major, overwritten by its LU factors,
  * b by x) with partial pivoting.  Returns 0, or nonzero if A is singular. */
-SL_INTERNAL int sl_solve_linear(int n, double *A, double *b);
+SL_UNIT_LOCAL int sl_solve_linear(int n, double *A, double *b);
 /* LU factorization with scaled partial pivoting of A (n*n row-major, in
  * place) and the solution with its factors; see linalg.c. */
-SL_INTERNAL int sl_lu_factor(int n, double *A, int *piv);
+SL_UNIT_LOCAL int sl_lu_factor(int n, double *A, int *piv);
 
 /* Loops over the rows of a small linear system: unrolled (the generated code passes constant
  * sizes, and plain -O2 does not unroll nested loops), by at most 8 where n is larger. */
@@ -257,7 +276,7 @@ static inline int sl_lu_cache(SLModel *m, int system, int stamp, int slots, doub
  * damped Newton iteration from their current values; residual(m, f) and
  * jacobian(m, J) (n*n row-major) evaluate at the values in r.  Returns 0, or
  * nonzero after logging a message naming `what` and the time. */
-SL_INTERNAL int sl_solve_nonlinear(SLModel *m, int n, const unsigned int *vrs,
+SL_UNIT_LOCAL int sl_solve_nonlinear(SLModel *m, int n, const unsigned int *vrs,
                        void (*residual)(SLModel *m, double *f),
                        void (*jacobian)(SLModel *m, double *J), const char *what);
 
