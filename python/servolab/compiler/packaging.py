@@ -9,6 +9,7 @@ sources give a byte-identical FMU.
 
 import contextlib
 import hashlib
+import importlib.util
 import os
 import platform
 import re
@@ -79,9 +80,11 @@ def inputs_digest(path, model):
 
 
 def _fmi_headers_dir():
-    import fmpy
-
-    return Path(fmpy.__file__).with_name("c-code")
+    # found without importing fmpy, which takes a fifth of a second
+    spec = importlib.util.find_spec("fmpy")
+    if spec is None:
+        raise ModuleNotFoundError("No module named 'fmpy'", name="fmpy")
+    return Path(spec.origin).with_name("c-code")
 
 
 def model_identifier(model):
