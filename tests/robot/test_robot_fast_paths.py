@@ -57,10 +57,11 @@ def test_scalar_dynamics_match_the_closed_form_of_eq_7_1_11():
     rng = np.random.default_rng(8)
     for arm in random_arms(rng, 10):
         k = arm_module._dynamics_constants(arm)
+        gravity_only = rb.PDGravity(0.0, 0.0, 1e-3, (0.0, 0.0), model=arm)._torque_floats
         for q1, q2, w1, w2, a1, a2 in random_states(rng, 50):
             Ha, C, G = closed_form(arm, q1, q2, w1, w2, a1, a2)
             scale = max(map(abs, (*Ha, *C, *G)))
-            assert_close(arm_module._gravity_floats(k, q1, q2), G, max(map(abs, G)))
+            assert_close(gravity_only(0.0, q1, q2, w1, w2, (0.0,) * 6), G, max(map(abs, G)))
             tau = arm_module._inverse_dynamics_floats(k, q1, q2, w1, w2, a1, a2)
             assert_close(tau, np.add(np.add(Ha, C), G), scale)
             # and the numpy formulas the controllers' array path uses
@@ -221,3 +222,16 @@ def test_differenced_speeds_in_floats():
     np.testing.assert_allclose(ctrl.last_position, [0.1 + 0.6, 1.8], rtol=1e-15)
     q, qd = fb.read(2e-3, {"q1": 1.2, "q2": 0.9})
     assert isinstance(q, np.ndarray) and qd.tolist() == [0.0, 0.0]
+
+
+def test_a_torque_set_on_the_instance_takes_over_the_float_path_at_once():
+    ctrl = rb.PDGravity(30.0, 2.0, 1e-3, (0.0, 0.0))
+    y = {"q1": 0.1, "q2": -0.2, "w1": 0.0, "w2": 0.0}
+    ctrl(0.0, y)                                    # on the float path
+    ctrl.torque = lambda t, q, qd, ref: np.array([0.5, -0.25])
+    assert ctrl(1e-3, y) == {"tau1": 0.5, "tau2": -0.25}
+    ctrl.torque = rb.PDGravity(0.0, 0.0, 1e-3, (0.0, 0.0)).torque   # another object's law
+    assert ctrl(2e-3, y)["tau1"] == pytest.approx(rb.gravity(rb.ArmParameters(), [0.1, -0.2])[0])
+    del ctrl.torque
+    assert ctrl(3e-3, y)["tau1"] == pytest.approx(-3.0 + rb.gravity(rb.ArmParameters(),
+                                                                      [0.1, -0.2])[0])

@@ -192,19 +192,13 @@ def _trig(q):
 
 
 def _dynamics_constants(arm):
-    """The parameter groups of the scalar fast paths (:func:`_gravity_floats`,
-    :func:`_inverse_dynamics_floats`), each formed in the order of the array functions so
+    """The parameter groups of the scalar fast paths (:func:`_inverse_dynamics_floats`, the
+    gravity of ``PDGravity._torque_floats``), each formed in the order of the array functions so
     that both give the same floats: ``(G1 / cos q1 coefficient, G2 / cos(q1 + q2) coefficient,
     H11 - H22 - 2 (H12 - H22) part, H22, m2 l1 lc2)``."""
     return ((arm.m1 * arm.lc1 + arm.m2 * arm.l1) * arm.g, arm.m2 * arm.g * arm.lc2,
             arm.m1 * arm.lc1 ** 2 + arm.I1 + arm.m2 * arm.l1 ** 2, arm.m2 * arm.lc2 ** 2 + arm.I2,
             arm.m2 * arm.l1 * arm.lc2)
-
-
-def _gravity_floats(k, q1, q2):
-    """:func:`gravity` of one pose in floats; `k` from :func:`_dynamics_constants`."""
-    g2 = k[1] * math.cos(q1 + q2)
-    return k[0] * math.cos(q1) + g2, g2
 
 
 def _inverse_dynamics_floats(k, q1, q2, w1, w2, a1, a2):

@@ -47,7 +47,6 @@ from .arm import (
     ELBOW_BRANCHES,
     ArmParameters,
     _dynamics_constants,
-    _gravity_floats,
     _inverse_dynamics_floats,
     _solve2,
     coriolis_vector,
@@ -379,14 +378,17 @@ class JointController:
         self._limits = self._tau_max.tolist()
 
     def _float_law(self):
-        """The bound ``_torque_floats`` if it belongs to the class defining `torque`."""
+        """The bound ``_torque_floats`` if it belongs to the class defining `torque`, and that
+        `torque` bound to the instance; else None, None."""
         cls = next(c for c in type(self).__mro__ if "torque" in c.__dict__)
-        return self._torque_floats if "_torque_floats" in cls.__dict__ else None
+        if "_torque_floats" in cls.__dict__:
+            return self._torque_floats, cls.__dict__["torque"].__get__(self, type(self))
+        return None, None
 
     def reset(self) -> None:
         """Clear the feedback's memory and the ``last_*`` records."""
         self.feedback.reset()
-        self._law = self._float_law()
+        self._law, self._law_torque = self._float_law()
         self._pending = None
         self._last_position = self._last_velocity = self._last_torque = None
         self._last_reference = None
@@ -452,7 +454,9 @@ class JointController:
         """One sample: record it, return the saturated torques and the joint speeds read,
         ``(τ1, τ2, q̇1, q̇2)`` in floats."""
         law, read = self._law, self._fast_read
-        if law is not None and read is not None and "torque" not in self.__dict__:
+        # a torque set on the instance is seen in self.torque, not looked for in self.__dict__:
+        # made once, that dict slows every later attribute and method lookup on the instance
+        if law is not None and read is not None and self.torque == self._law_torque:
             q1, q2, w1, w2 = read(t, y)
             sampler = self._sampler
             if sampler is not None:
@@ -462,7 +466,9 @@ class JointController:
             if r is not None:
                 tau1, tau2 = law(t, q1, q2, w1, w2, r)
                 lim1, lim2 = self._limits
-                tau1, tau2 = min(max(tau1, -lim1), lim1), min(max(tau2, -lim2), lim2)
+                # min(max(τ, -lim), lim) by comparisons: builtin calls cost more than the law
+                tau1 = lim1 if tau1 > lim1 else -lim1 if tau1 < -lim1 else tau1
+                tau2 = lim2 if tau2 > lim2 else -lim2 if tau2 < -lim2 else tau2
                 self._pending = (q1, q2, w1, w2, reference, tau1, tau2)
                 return tau1, tau2, w1, w2
             q, qd = np.array([q1, q2]), np.array([w1, w2])
@@ -659,7 +665,11 @@ class PDGravity(_ModelBasedPD):
         k11, k12, k21, k22 = self._kp_floats
         d11, d12, d21, d22 = self._kd_floats
         e1, e2, f1, f2 = r[0] - q1, r[1] - q2, r[2] - w1, r[3] - w2
-        g1, g2 = _gravity_floats(self._constants, q1, q2)
+        # gravity (eq 7.1.12-e, f) written out, as in _inverse_dynamics_floats: a call costs
+        # as much as the formula
+        k = self._constants
+        g2 = k[1] * math.cos(q1 + q2)
+        g1 = k[0] * math.cos(q1) + g2
         return ((k11 * e1 + k12 * e2) + (d11 * f1 + d12 * f2) + g1,
                 (k21 * e1 + k22 * e2) + (d21 * f1 + d22 * f2) + g2)
 
@@ -1042,8 +1052,9 @@ class TorqueToVoltage:
             tau1, tau2, w1, w2 = step(t, y)
             (r1, k1, b1), (r2, k2, b2) = self._drive_floats
             lim1, lim2 = self._u_limits
-            u1 = min(max(r1 * (tau1 / k1) + b1 * w1, -lim1), lim1)
-            u2 = min(max(r2 * (tau2 / k2) + b2 * w2, -lim2), lim2)
+            u1, u2 = r1 * (tau1 / k1) + b1 * w1, r2 * (tau2 / k2) + b2 * w2
+            u1 = lim1 if u1 > lim1 else -lim1 if u1 < -lim1 else u1     # clipped as in _step
+            u2 = lim2 if u2 > lim2 else -lim2 if u2 < -lim2 else u2
             self._last_voltage, self._voltage_floats = None, (u1, u2)
             names = self.inputs
             return {names[0]: u1, names[1]: u2}

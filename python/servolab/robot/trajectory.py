@@ -268,9 +268,12 @@ class PointToPoint:
                 return x1 + d1, x2 + d2, 0.0, 0.0, 0.0, 0.0
             return x1 + 0.0, x2 + 0.0, 0.0, 0.0, 0.0, 0.0
         if self.profile == "quintic":
-            s = tau ** 3 * (10 - 15 * tau + 6 * tau ** 2)
-            ds = 30 * tau ** 2 * (1 - tau) ** 2
-            dds = 60 * tau * (1 - tau) * (1 - 2 * tau)
+            # _scaling's operations, each done once and on float literals (an int operand
+            # costs the interpreter a conversion): the same floats
+            tau2, rest = tau ** 2, 1.0 - tau
+            s = tau ** 3 * (10.0 - 15.0 * tau + 6.0 * tau2)
+            ds = 30.0 * tau2 * rest ** 2
+            dds = 60.0 * tau * rest * (1.0 - 2.0 * tau)
         else:
             s, ds, dds = _scaling(self.profile, tau)
         T = self.duration
