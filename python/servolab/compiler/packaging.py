@@ -205,10 +205,9 @@ def _with_function_prefix(header):
 
 def _compile(sources_dir, output):
     cc = _find_compiler()
-    # The units compile at once (on a second core) and link into the library that the single
-    # unit gives, but for the calls between them.  Object files get fixed names and no build-id
-    # is written, so the same sources link to a byte-identical library; only the fmi2 API is
-    # exported.
+    # The two units compile at once, on two cores, and link into one library.  Object files get
+    # fixed names and no build-id is written, so the same sources link to a byte-identical
+    # library; only the fmi2 API is exported.
     flags = ["-std=c99", "-O2", "-fPIC", "-fvisibility=hidden", "-I."]
     objects = [f"unit{k}.o" for k in _SPLIT_UNITS]
     _run_compiler(cc, [[cc, *flags, f"-DSL_UNIT={k}", "-c", _UNIT, "-o", obj]
