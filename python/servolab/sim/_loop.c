@@ -126,12 +126,28 @@ static int apply_inputs(const Ports *P, const double *values, double t)
     return P->apply_whole == Py_None ? 0 : call_py(P->apply_whole, NULL);
 }
 
-/* The measurements y: {output name: value} from the trace row (a fresh dict per sample,
- * as a controller may keep the one it was given). */
-static PyObject *measurements(PyObject *names, const double *row)
+/* {name: None} for the output names, in their order: the keys the measurements copy. */
+static PyObject *measurement_keys(PyObject *names)
 {
     Py_ssize_t i, n = PyTuple_GET_SIZE(names);
-    PyObject *y = PyDict_New();
+    PyObject *keys = PyDict_New();
+    if (!keys) return NULL;
+    for (i = 0; i < n; i++) {
+        if (PyDict_SetItem(keys, PyTuple_GET_ITEM(names, i), Py_None) < 0) {
+            Py_DECREF(keys);
+            return NULL;
+        }
+    }
+    return keys;
+}
+
+/* The measurements y: {output name: value} from the trace row (a fresh dict per sample,
+ * as a controller may keep the one it was given), a copy of `keys` whose values are set:
+ * a new dict grows several times while the names are inserted, the copy has its size. */
+static PyObject *measurements(PyObject *keys, PyObject *names, const double *row)
+{
+    Py_ssize_t i, n = PyTuple_GET_SIZE(names);
+    PyObject *y = PyDict_Copy(keys);
     if (!y) return NULL;
     for (i = 0; i < n; i++) {
         PyObject *v = PyFloat_FromDouble(row[i]);
@@ -189,6 +205,7 @@ static PyObject *run(PyObject *self, PyObject *args)
     Py_ssize_t times_a, flags_a, n_points, trace_a, trace_stride, cmd_a, cmd_stride, values_a;
     Py_ssize_t n_inputs, n_real_index, p, k = 0;
     PyObject *out_names, *ports, *controller, *update, *index, *sense, *controller_error, *plant;
+    PyObject *keys;
     int immediate, pending = 0;
     Ports P = {0};
     const double *times;
@@ -204,6 +221,8 @@ static PyObject *run(PyObject *self, PyObject *args)
         return NULL;
     P.plant = plant;
     if (parse_ports(&P, ports)) return NULL;
+    keys = measurement_keys(out_names);
+    if (!keys) return NULL;
     times = (const double *)times_a;
     flags = (const unsigned char *)flags_a;
     values = (double *)values_a;
@@ -225,7 +244,7 @@ static PyObject *run(PyObject *self, PyObject *args)
         }
         if (!sample) continue;
         if (PyErr_CheckSignals() < 0) goto fail;   /* Ctrl-C between controller calls */
-        y = measurements(out_names, row);
+        y = measurements(keys, out_names, row);
         if (!y) goto fail;
         if (sense != Py_None) {
             PyObject *r = PyObject_CallFunction(sense, "nndO", k, p, t, y);
@@ -269,10 +288,12 @@ static PyObject *run(PyObject *self, PyObject *args)
         memcpy((char *)cmd_a + k * cmd_stride, values, sizeof(double) * (size_t)n_inputs);
         k++;
     }
+    Py_DECREF(keys);
     if (P.do_step && set_time(plant, t)) return NULL;
     return PyLong_FromSsize_t(k);
 
 fail:
+    Py_DECREF(keys);
     if (P.do_step) {    /* the Plant's time: the last point it reached */
         PyObject *type, *value, *tb;
         PyErr_Fetch(&type, &value, &tb);
