@@ -240,6 +240,40 @@ def test_controller_without_reset_and_plain_function(integrator):
     assert res.samples["x"][-1] == pytest.approx(0.02, rel=1e-9)
 
 
+class MethodCall:
+    sample_period = TS
+
+    def __call__(self, t, y):
+        return {"u": 1.0}
+
+
+class InheritedCall(MethodCall):
+    pass
+
+
+class StaticCall:
+    sample_period = TS
+
+    @staticmethod
+    def __call__(t, y):
+        return {"u": 1.0}
+
+
+def call_set_on_the_instance():
+    ctl = MethodCall()
+    ctl.__call__ = types.MethodType(lambda self, t, y: {"u": 5.0}, ctl)   # not what ctl() calls
+    return ctl
+
+
+@pytest.mark.parametrize("make", [MethodCall, InheritedCall, StaticCall, call_set_on_the_instance])
+def test_controllers_called_as_python_calls_them(integrator, make):
+    """The loop calls the class's __call__ itself where it is a Python function (own or
+    inherited), anything else as it is: the same commands as ``controller(t, y)``."""
+    res = cosimulate(integrator, make(), stop_time=0.02)
+    assert set(res.samples["u"]) == {1.0}
+    assert res.samples["x"][-1] == pytest.approx(0.02, rel=1e-9)
+
+
 @pytest.mark.parametrize("value", [2.0, 2, True, np.float64(2.0), np.int64(2), np.float32(2.0),
                                    "2", fractions.Fraction(5, 2), 2**80])
 def test_command_values_of_any_number_type(integrator, value):

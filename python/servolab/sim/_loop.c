@@ -161,6 +161,28 @@ static PyObject *measurements(PyObject *keys, PyObject *names, const double *row
     return y;
 }
 
+/* What the loop calls for controller(t, y): if the __call__ of the controller's class is a
+ * Python function the controller gets as a method, that function (a new reference) with
+ * *with_self set, called with the controller first (an instance call looks the method up and
+ * packs the arguments into a tuple at every sample; a class whose __call__ changes during a
+ * run keeps the one of its start); else a new reference to the controller. */
+static PyObject *call_target(PyObject *controller, int *with_self)
+{
+    PyObject *function = PyObject_GetAttrString((PyObject *)Py_TYPE(controller), "__call__");
+    PyObject *method = function ? PyObject_GetAttrString(controller, "__call__") : NULL;
+    PyObject *target = controller;
+    if (!method) PyErr_Clear();     /* a callable hiding __call__: called as it is */
+    /* a method of the class's function: not a staticmethod, nor one set on the instance */
+    *with_self = method && PyFunction_Check(function) && PyMethod_Check(method) &&
+                 PyMethod_GET_SELF(method) == controller &&
+                 PyMethod_GET_FUNCTION(method) == function;
+    if (*with_self) target = function;
+    Py_INCREF(target);
+    Py_XDECREF(function);
+    Py_XDECREF(method);
+    return target;
+}
+
 /* The controller's command into values: 1 taken, 0 None, -1 error.  A dict of known Real
  * input names to finite floats or ints is taken here; anything else (Integer or Boolean
  * inputs, other numbers, unknown names, non-finite values, not a dict) by the Python
@@ -205,8 +227,8 @@ static PyObject *run(PyObject *self, PyObject *args)
     Py_ssize_t times_a, flags_a, n_points, trace_a, trace_stride, cmd_a, cmd_stride, values_a;
     Py_ssize_t n_inputs, n_real_index, p, k = 0;
     PyObject *out_names, *ports, *controller, *update, *index, *sense, *controller_error, *plant;
-    PyObject *keys;
-    int immediate, pending = 0;
+    PyObject *keys, *target;
+    int immediate, pending = 0, with_self;
     Ports P = {0};
     const double *times;
     const unsigned char *flags;
@@ -221,8 +243,9 @@ static PyObject *run(PyObject *self, PyObject *args)
         return NULL;
     P.plant = plant;
     if (parse_ports(&P, ports)) return NULL;
+    target = call_target(controller, &with_self);
     keys = measurement_keys(out_names);
-    if (!keys) return NULL;
+    if (!keys) { Py_DECREF(target); return NULL; }
     times = (const double *)times_a;
     flags = (const unsigned char *)flags_a;
     values = (double *)values_a;
@@ -231,7 +254,7 @@ static PyObject *run(PyObject *self, PyObject *args)
     for (p = 0; p < n_points; p++) {
         double *row = (double *)((char *)trace_a + p * trace_stride) + 1;
         int sample = flags[p] & 1, apply = flags[p] & 2, taken;
-        PyObject *y, *tt, *command;
+        PyObject *y, *tt, *command, *args[3];
         t = times[p];
         if (p) {
             if (step_to(&P, t_prev, t)) goto fail;
@@ -257,7 +280,9 @@ static PyObject *run(PyObject *self, PyObject *args)
         }
         tt = PyFloat_FromDouble(t);
         if (!tt) { Py_DECREF(y); goto fail; }
-        command = PyObject_CallFunctionObjArgs(controller, tt, y, NULL);
+        args[0] = controller, args[1] = tt, args[2] = y;
+        command = with_self ? PyObject_Vectorcall(target, args, 3, NULL) :
+            PyObject_Vectorcall(target, args + 1, 2 | PY_VECTORCALL_ARGUMENTS_OFFSET, NULL);
         Py_DECREF(y);
         if (!command && !PyErr_ExceptionMatches(PyExc_Exception)) {
             Py_DECREF(tt);  /* KeyboardInterrupt, SystemExit: as they are */
@@ -289,11 +314,13 @@ static PyObject *run(PyObject *self, PyObject *args)
         k++;
     }
     Py_DECREF(keys);
+    Py_DECREF(target);
     if (P.do_step && set_time(plant, t)) return NULL;
     return PyLong_FromSsize_t(k);
 
 fail:
     Py_DECREF(keys);
+    Py_DECREF(target);
     if (P.do_step) {    /* the Plant's time: the last point it reached */
         PyObject *type, *value, *tb;
         PyErr_Fetch(&type, &value, &tb);
