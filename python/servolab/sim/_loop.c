@@ -126,12 +126,28 @@ static int apply_inputs(const Ports *P, const double *values, double t)
     return P->apply_whole == Py_None ? 0 : call_py(P->apply_whole, NULL);
 }
 
-/* The measurements y: {output name: value} from the trace row (a fresh dict per sample,
- * as a controller may keep the one it was given). */
-static PyObject *measurements(PyObject *names, const double *row)
+/* {name: None} for the output names, in their order: the keys the measurements copy. */
+static PyObject *measurement_keys(PyObject *names)
 {
     Py_ssize_t i, n = PyTuple_GET_SIZE(names);
-    PyObject *y = PyDict_New();
+    PyObject *keys = PyDict_New();
+    if (!keys) return NULL;
+    for (i = 0; i < n; i++) {
+        if (PyDict_SetItem(keys, PyTuple_GET_ITEM(names, i), Py_None) < 0) {
+            Py_DECREF(keys);
+            return NULL;
+        }
+    }
+    return keys;
+}
+
+/* The measurements y: {output name: value} from the trace row (a fresh dict per sample,
+ * as a controller may keep the one it was given), a copy of `keys` whose values are set:
+ * a new dict grows several times while the names are inserted, the copy has its size. */
+static PyObject *measurements(PyObject *keys, PyObject *names, const double *row)
+{
+    Py_ssize_t i, n = PyTuple_GET_SIZE(names);
+    PyObject *y = PyDict_Copy(keys);
     if (!y) return NULL;
     for (i = 0; i < n; i++) {
         PyObject *v = PyFloat_FromDouble(row[i]);
@@ -143,6 +159,28 @@ static PyObject *measurements(PyObject *names, const double *row)
         Py_DECREF(v);
     }
     return y;
+}
+
+/* What the loop calls for controller(t, y): if the __call__ of the controller's class is a
+ * Python function the controller gets as a method, that function (a new reference) with
+ * *with_self set, called with the controller first (an instance call looks the method up and
+ * packs the arguments into a tuple at every sample; a class whose __call__ changes during a
+ * run keeps the one of its start); else a new reference to the controller. */
+static PyObject *call_target(PyObject *controller, int *with_self)
+{
+    PyObject *function = PyObject_GetAttrString((PyObject *)Py_TYPE(controller), "__call__");
+    PyObject *method = function ? PyObject_GetAttrString(controller, "__call__") : NULL;
+    PyObject *target = controller;
+    if (!method) PyErr_Clear();     /* a callable hiding __call__: called as it is */
+    /* a method of the class's function: not a staticmethod, nor one set on the instance */
+    *with_self = method && PyFunction_Check(function) && PyMethod_Check(method) &&
+                 PyMethod_GET_SELF(method) == controller &&
+                 PyMethod_GET_FUNCTION(method) == function;
+    if (*with_self) target = function;
+    Py_INCREF(target);
+    Py_XDECREF(function);
+    Py_XDECREF(method);
+    return target;
 }
 
 /* The controller's command into values: 1 taken, 0 None, -1 error.  A dict of known Real
@@ -189,7 +227,8 @@ static PyObject *run(PyObject *self, PyObject *args)
     Py_ssize_t times_a, flags_a, n_points, trace_a, trace_stride, cmd_a, cmd_stride, values_a;
     Py_ssize_t n_inputs, n_real_index, p, k = 0;
     PyObject *out_names, *ports, *controller, *update, *index, *sense, *controller_error, *plant;
-    int immediate, pending = 0;
+    PyObject *keys, *target;
+    int immediate, pending = 0, with_self;
     Ports P = {0};
     const double *times;
     const unsigned char *flags;
@@ -204,6 +243,9 @@ static PyObject *run(PyObject *self, PyObject *args)
         return NULL;
     P.plant = plant;
     if (parse_ports(&P, ports)) return NULL;
+    target = call_target(controller, &with_self);
+    keys = measurement_keys(out_names);
+    if (!keys) { Py_DECREF(target); return NULL; }
     times = (const double *)times_a;
     flags = (const unsigned char *)flags_a;
     values = (double *)values_a;
@@ -212,7 +254,7 @@ static PyObject *run(PyObject *self, PyObject *args)
     for (p = 0; p < n_points; p++) {
         double *row = (double *)((char *)trace_a + p * trace_stride) + 1;
         int sample = flags[p] & 1, apply = flags[p] & 2, taken;
-        PyObject *y, *tt, *command;
+        PyObject *y, *tt, *command, *args[3];
         t = times[p];
         if (p) {
             if (step_to(&P, t_prev, t)) goto fail;
@@ -225,7 +267,7 @@ static PyObject *run(PyObject *self, PyObject *args)
         }
         if (!sample) continue;
         if (PyErr_CheckSignals() < 0) goto fail;   /* Ctrl-C between controller calls */
-        y = measurements(out_names, row);
+        y = measurements(keys, out_names, row);
         if (!y) goto fail;
         if (sense != Py_None) {
             PyObject *r = PyObject_CallFunction(sense, "nndO", k, p, t, y);
@@ -238,7 +280,9 @@ static PyObject *run(PyObject *self, PyObject *args)
         }
         tt = PyFloat_FromDouble(t);
         if (!tt) { Py_DECREF(y); goto fail; }
-        command = PyObject_CallFunctionObjArgs(controller, tt, y, NULL);
+        args[0] = controller, args[1] = tt, args[2] = y;
+        command = with_self ? PyObject_Vectorcall(target, args, 3, NULL) :
+            PyObject_Vectorcall(target, args + 1, 2 | PY_VECTORCALL_ARGUMENTS_OFFSET, NULL);
         Py_DECREF(y);
         if (!command && !PyErr_ExceptionMatches(PyExc_Exception)) {
             Py_DECREF(tt);  /* KeyboardInterrupt, SystemExit: as they are */
@@ -269,10 +313,14 @@ static PyObject *run(PyObject *self, PyObject *args)
         memcpy((char *)cmd_a + k * cmd_stride, values, sizeof(double) * (size_t)n_inputs);
         k++;
     }
+    Py_DECREF(keys);
+    Py_DECREF(target);
     if (P.do_step && set_time(plant, t)) return NULL;
     return PyLong_FromSsize_t(k);
 
 fail:
+    Py_DECREF(keys);
+    Py_DECREF(target);
     if (P.do_step) {    /* the Plant's time: the last point it reached */
         PyObject *type, *value, *tb;
         PyErr_Fetch(&type, &value, &tb);
