@@ -149,6 +149,22 @@ def test_extracted_once_per_content(fmu, tmp_path):
     assert len(extracted_dirs() - before) <= 2
 
 
+def test_a_file_rewritten_in_place_is_hashed_again(fmu, tmp_path, monkeypatch):
+    """The digest kept for a file's stat signature is not reused once the file changes
+    (every file counts as settled here, so the kept digest would be used if it matched)."""
+    from servolab.sim import plant as plant_module
+    monkeypatch.setattr(plant_module, "_SETTLED_NS", -1)
+    path = tmp_path / "drive.fmu"
+    shutil.copyfile(fmu(VOLTAGE), path)
+    with Plant(path) as first:
+        assert first.model_name == VOLTAGE
+    with Plant(path) as again:
+        assert again.model_name == VOLTAGE
+    path.write_bytes(open(fmu(GATE), "rb").read())   # same inode, new contents
+    with Plant(path) as rewritten:
+        assert rewritten.model_name == GATE
+
+
 def test_a_broken_fmu_leaves_nothing_behind(tmp_path):
     bad = tmp_path / "bad.fmu"
     bad.write_bytes(b"PK\x03\x04 not really a zip file")

@@ -3,11 +3,11 @@
 A :class:`Plant` is one instance of an FMI 2.0 FMU, Co-Simulation or Model
 Exchange.  It
 
-* extracts the FMU once per process (cached by the file's content, removed at
-  exit, also in pool workers, and at once when extraction or opening fails;
-  the directories of processes that ended without cleaning up, such as
-  terminated pool workers, are removed by the next servolab process that
-  extracts or exits);
+* extracts the FMU once per process (cached by the file's content, hashed again
+  when its stat signature changes; removed at exit, also in pool workers, and
+  at once when extraction or opening fails; the directories of processes that
+  ended without cleaning up, such as terminated pool workers, are removed by
+  the next servolab process that extracts or exits);
 * instantiates it with logger callbacks that collect the FMU's messages
   (the last :data:`LOG_LINES`), so every failing FMI call becomes an
   :class:`~servolab.errors.FMUError` that names the function, the time and
@@ -44,6 +44,7 @@ import os
 import shutil
 import struct
 import tempfile
+import time
 from collections import deque
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
@@ -122,6 +123,7 @@ class _Extracted:
         self._dirs = {}         # digest -> (model description, directory)
         self._owned = []        # (pid, directory) created here, removed at exit
         self._locks = {}        # directory -> file descriptor holding its lock
+        self._digests = {}      # resolved path -> (stat signature, digest) of settled files
 
     def get(self, fmu):
         """(model description, directory, True if extracted by this call)."""
@@ -132,7 +134,7 @@ class _Extracted:
             raise ConfigurationError(f"FMU {str(path)!r} not found", name=str(path))
         if path.is_dir():
             return _read_model_description(path), str(path), False
-        digest = hashlib.sha256(path.read_bytes()).hexdigest()
+        digest = self._digest(path)
         if digest in self._dirs:
             return (*self._dirs[digest], False)
         md = _read_model_description(path)
@@ -148,6 +150,21 @@ class _Extracted:
         self._owned.append((os.getpid(), unzip))
         self._dirs[digest] = (md, unzip)
         return md, unzip, True
+
+    def _digest(self, path):
+        """The SHA-256 of the file, hashed again only when its inode, size or times changed
+        (as ``git`` does, a file modified in the last seconds is hashed each time: a rewrite
+        within the clock's resolution would keep its times)."""
+        st = path.stat()
+        key, signature = str(path.resolve()), (st.st_dev, st.st_ino, st.st_size, st.st_mtime_ns,
+                                                st.st_ctime_ns)
+        known = self._digests.get(key)
+        if known is not None and known[0] == signature:
+            return known[1]
+        digest = hashlib.sha256(path.read_bytes()).hexdigest()
+        if time.time_ns() - max(st.st_mtime_ns, st.st_ctime_ns) > _SETTLED_NS:
+            self._digests[key] = (signature, digest)
+        return digest
 
     def release(self, unzip):
         """Remove an extraction of this process at once (its FMU could not be opened)."""
@@ -174,6 +191,8 @@ class _Extracted:
 
 
 _PREFIX = "servolab_fmu_"
+#: a file unchanged for this long [ns] keeps its digest while its stat signature does
+_SETTLED_NS = 2_000_000_000
 _LOCK_NAME = ".servolab-lock"
 
 
@@ -934,8 +953,8 @@ class Plant:
         object
             A snapshot for :meth:`set_fmu_state` (free it with :meth:`free_fmu_state`).
         """
-        (time,) = struct.unpack("<d", data[:8])
-        return self._call("fmi2DeSerializeFMUstate", self._fmu.deSerializeFMUstate, data[8:]), time
+        (saved_time,) = struct.unpack("<d", data[:8])
+        return self._call("fmi2DeSerializeFMUstate", self._fmu.deSerializeFMUstate, data[8:]), saved_time
 
     # ---- Model Exchange --------------------------------------------------------------
 
