@@ -22,7 +22,7 @@ from pathlib import Path
 
 from .. import __version__
 from ..errors import ConfigurationError, ModelError, ToolchainError
-from .codegen import c_string, generate_config_h, generate_model_c
+from .codegen import c_string, evaluation_plan, generate_config_h, generate_model_c
 from .frontend import RUMOCA_VERSION, load_flat_model
 from .limits import run_deep
 from .model_description import model_description_xml
@@ -173,10 +173,11 @@ def generate_sources(model):
     for name in _FMI_HEADERS:
         files[name] = (headers_dir / name).read_text()
     files["fmi2Functions.h"] = _with_function_prefix(files["fmi2Functions.h"])
-    files["model.c"] = generate_model_c(model)
+    plan = evaluation_plan(model)
+    files["model.c"] = generate_model_c(model, plan)
     # config.h is hashed too, with a placeholder where the GUID goes
     placeholder = "{GUID}"
-    files["config.h"] = generate_config_h(model, placeholder)
+    files["config.h"] = generate_config_h(model, placeholder, plan)
     digest = hashlib.sha256()
     for name in sorted(files):
         digest.update(name.encode() + b"\0" + files[name].encode() + b"\0")
