@@ -194,6 +194,7 @@ def generate_config_h(model, guid, plan=None):
         f"#define NR {len(model.variables)}",
         f"#define NX {len(model.states)}",
         f"#define NZ {len(model.relations)}",
+        f"#define NZS {sum(instant is None for instant in time_relations(model))}  /* state events */",
         f"#define NW {len(when_triggers(model))}",
         f"#define NA {len(model.assertions)}",
         f"#define NH {len(held.values)}",
@@ -217,6 +218,11 @@ def generate_config_h(model, guid, plan=None):
     lines += log_categories_c()
     lines += ["#endif", ""]
     return "\n".join(lines)
+
+
+def _function(signature, body):
+    """A C function of `signature` (an SLModel m and an array z) with the lines `body`."""
+    return signature + "\n{\n" + "\n".join(body or ["    (void)m;", "    (void)z;"]) + "\n}\n"
 
 
 def _array(ctype, name, values, per_line=8):
@@ -361,21 +367,23 @@ def generate_model_c(model, plan=None):
            ""]
     out.append(_array("unsigned int", "sl_state_vr", [str(s.vr) for s in model.states]))
     out.append(_array("unsigned int", "sl_derivative_vr", [str(d.vr) for d in model.derivatives]))
+    instants = time_relations(model)
+    state_relations = [k for k, instant in enumerate(instants) if instant is None]
     derivative_rows, indicator_rows = jacobian_rows(model)
     out.append(_array("unsigned char", "sl_jacobian_rows", derivative_rows, 4))
-    out.append(_array("unsigned char", "sl_indicator_rows", indicator_rows, 4))
+    out.append(_array("unsigned char", "sl_indicator_rows", [indicator_rows[k] for k in state_relations], 4))
+    out.append(_array("unsigned int", "sl_state_relation", [str(k) for k in state_relations]))
     out.append(_array("unsigned char", "sl_var_type", [_TYPE_CODE[v.type] for v in model.variables]))
     out.append(_array("unsigned char", "sl_var_causality",
                       [_CAUSALITY_CODE[v.causality] for v in model.variables], 4))
     out.append(_array("char *const", "sl_var_name", [c_string(v.name) for v in model.variables], 4))
 
     # events: a relation on time alone (a PWM edge) is a time event, its indicator a constant sign
-    instants = time_relations(model)
     body = [f"    z[{k}] = m->rel[{k}] ? 1.0 : -1.0;" if instants[k] else f"    z[{k}] = {c(rel.indicator)};"
             for k, rel in enumerate(model.relations)]
-    if not body:
-        body = ["    (void)m;", "    (void)z;"]
-    out.append("void model_event_indicators(const SLModel *m, double *z)\n{\n" + "\n".join(body) + "\n}\n")
+    out.append(_function("void model_event_indicators(const SLModel *m, double *z)", body))
+    body = [f"    z[{j}] = {c(model.relations[k].indicator)};" for j, k in enumerate(state_relations)]
+    out.append(_function("void model_state_indicators(const SLModel *m, double *z)", body))
 
     body = ["    double next = 1e300, t;"]
     for instant in filter(None, instants):

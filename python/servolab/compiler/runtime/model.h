@@ -40,6 +40,9 @@
 #ifndef NLP
 #define NLP 0 /* pivot indices of their LU factors (n per slot) */
 #endif
+#ifndef NZS
+#define NZS NZ /* relations that are not time events: the state event indicators */
+#endif
 #ifndef NH
 #define NH 0 /* subexpressions of the evaluation constant between events (SLModel.held) */
 #endif
@@ -133,14 +136,17 @@ SL_UNIT_LOCAL const unsigned int sl_derivative_vr[SL_DIM(NX)]; /* value referenc
 SL_UNIT_LOCAL const unsigned char sl_var_type[SL_DIM(NR)];     /* SLType of r[vr] */
 SL_UNIT_LOCAL const unsigned char sl_var_causality[SL_DIM(NR)];/* SLCausality of r[vr] */
 SL_UNIT_LOCAL const char *const sl_var_name[SL_DIM(NR)];       /* Modelica name of r[vr], for messages */
-/* How each row of df/dx (per state derivative) and of dz/dx (per event indicator) depends on
+/* How each row of df/dx (per state derivative) and of dz/dx (per state event indicator) depends on
  * the mode between events: SL_ROW_SHARED if what it reads involves no discrete variable or
  * relation (the row is the same in every mode), SL_ROW_AFFINE if it is affine in the states and
  * time (the row is constant within a mode). */
 #define SL_ROW_SHARED 1
 #define SL_ROW_AFFINE 2
 SL_UNIT_LOCAL const unsigned char sl_jacobian_rows[SL_DIM(NX)];
-SL_UNIT_LOCAL const unsigned char sl_indicator_rows[SL_DIM(NZ)];
+SL_UNIT_LOCAL const unsigned char sl_indicator_rows[SL_DIM(NZS)];
+/* The relation of each of the NZS state event indicators (model_state_indicators): the NZ - NZS
+ * others are time events, stepped to, never located. */
+SL_UNIT_LOCAL const unsigned int sl_state_relation[SL_DIM(NZS)];
 
 /* Set every variable to its start value / default (the values after
  * fmi2Instantiate and fmi2Reset). */
@@ -177,6 +183,10 @@ SL_UNIT_LOCAL int model_evaluate(SLModel *m);
  * indicator is positive, for one that is false it is negative or zero,
  * and a sign change means the relation would change. */
 SL_UNIT_LOCAL void model_event_indicators(const SLModel *m, double *z);
+
+/* The indicators of the state events alone, as model_event_indicators: z[j] belongs to relation
+ * sl_state_relation[j] (the solver's indicators). */
+SL_UNIT_LOCAL void model_state_indicators(const SLModel *m, double *z);
 
 /* One event iteration step: set pre(x) = x for the discrete variables,
  * evaluate every relation from the current variables (what they and the

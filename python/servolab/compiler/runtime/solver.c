@@ -144,9 +144,9 @@ static void dopri_dense(SLSolver *s, double theta, double *x)
 static int crossed(const SLModel *m, const double *zref, const double *z)
 {
     int k;
-    for (k = 0; k < NZ; k++) {
+    for (k = 0; k < NZS; k++) {
         int p = z[k] > 0.0;
-        if ((zref[k] > 0.0) != p && p != (m->rel[k] != 0)) return 1;
+        if ((zref[k] > 0.0) != p && p != (m->rel[sl_state_relation[k]] != 0)) return 1;
     }
     (void)m; (void)zref; (void)z;
     return 0;
@@ -154,7 +154,7 @@ static int crossed(const SLModel *m, const double *zref, const double *z)
 
 static void copy_z(double *dst, const double *src)
 {
-    if (NZ > 0) memcpy(dst, src, sizeof(double) * (size_t)NZ);
+    if (NZS > 0) memcpy(dst, src, sizeof(double) * (size_t)NZS);
 }
 
 static void copy_x(double *dst, const double *src)
@@ -308,8 +308,8 @@ static int fd_jacobian(SLSolver *s, SLModel *m, double t, double rel_dx, double 
         del = s->xt[j] - s->x0[j];       /* exactly representable increment */
         if (eval_at(s, m, t, s->xt, s->f1)) return -1;
         for (i = 0; i < NX; i++) s->jac[i * NX + j] = (s->f1[i] - s->k[0][i]) / del;
-        model_event_indicators(m, s->zt);
-        for (i = 0; i < NZ; i++) s->zjac[i * NX + j] = (s->zt[i] - s->z0[i]) / del;
+        model_state_indicators(m, s->zt);
+        for (i = 0; i < NZS; i++) s->zjac[i * NX + j] = (s->zt[i] - s->z0[i]) / del;
     }
 #if SL_TIME_INVARIANT
     /* nothing the solver evaluates reads time (code generator): df/dt = dz/dt = 0 */
@@ -322,8 +322,8 @@ static int fd_jacobian(SLSolver *s, SLModel *m, double t, double rel_dx, double 
     dt = tt - t;
     if (eval_at(s, m, tt, s->x0, s->f1)) return -1;
     for (i = 0; i < NX; i++) s->ft[i] = (s->f1[i] - s->k[0][i]) / dt;
-    model_event_indicators(m, s->zt);
-    for (i = 0; i < NZ; i++) s->zdt[i] = (s->zt[i] - s->z0[i]) / dt;
+    model_state_indicators(m, s->zt);
+    for (i = 0; i < NZS; i++) s->zdt[i] = (s->zt[i] - s->z0[i]) / dt;
 #endif
     s->n_jacobians++;
     s->jac_version = ++s->jac_counter;
@@ -707,7 +707,7 @@ static int rows_expire(unsigned char shared)
     int i;
     for (i = 0; i < NX; i++)
         if ((sl_jacobian_rows[i] & SL_ROW_SHARED) == shared && !(sl_jacobian_rows[i] & SL_ROW_AFFINE)) return 1;
-    for (i = 0; i < NZ; i++)
+    for (i = 0; i < NZS; i++)
         if ((sl_indicator_rows[i] & SL_ROW_SHARED) == shared && !(sl_indicator_rows[i] & SL_ROW_AFFINE)) return 1;
     return 0;
 }
@@ -721,7 +721,7 @@ static void copy_rows(SLModeEntry *dst, const SLModeEntry *src, unsigned char sh
             memcpy(dst->jac + i * NX, src->jac + i * NX, sizeof(double) * (size_t)NX);
             dst->ft[i] = src->ft[i];
         }
-    for (i = 0; i < NZ; i++)
+    for (i = 0; i < NZS; i++)
         if ((sl_indicator_rows[i] & SL_ROW_SHARED) == shared) {
             memcpy(dst->zjac + i * NX, src->zjac + i * NX, sizeof(double) * (size_t)NX);
             dst->zdt[i] = src->zdt[i];
@@ -877,7 +877,7 @@ static int exp_correct(SLSolver *s, double h, const double *du2, const double *u
 static void affine_indicators(const SLSolver *s, double tau, const double *x, double *z)
 {
     int i, j;
-    for (i = 0; i < NZ; i++) {
+    for (i = 0; i < NZS; i++) {
         double v = s->z0[i] + s->zdt[i] * tau;
         for (j = 0; j < NX; j++) v += s->zjac[i * NX + j] * (x[j] - s->x0[j]);
         z[i] = v;
@@ -929,7 +929,7 @@ static int exponential_step(SLSolver *s, SLModel *m, double t, double h, double 
     {   /* affine: the indicators at the step end follow from dz/dx, dz/dt; where they show a
          * crossing, the model is evaluated only at the event exp_locate finds */
         affine_indicators(s, h, s->x1, s->z1);
-        s->z1_predicted = NZ > 0 && crossed(m, s->z0, s->z1);
+        s->z1_predicted = NZS > 0 && crossed(m, s->z0, s->z1);
         if (s->z1_predicted) return 0;
     }
 #endif
@@ -989,10 +989,10 @@ static double poly_root(const double *a, int n, int positive_at_0, double t0, do
 static int roots_just_before(const SLSolver *s, const SLModel *m, const double *f, double window)
 {
     int i, k;
-    for (k = 0; k < NZ; k++) {
+    for (k = 0; k < NZS; k++) {
         double slope = s->zdt[k], back;
         int p = s->zt[k] > 0.0;
-        if ((s->z0[k] > 0.0) == p || p == (m->rel[k] != 0)) continue;
+        if ((s->z0[k] > 0.0) == p || p == (m->rel[sl_state_relation[k]] != 0)) continue;
         for (i = 0; i < NX; i++) slope += s->zjac[k * NX + i] * f[i];
         back = s->zt[k] / slope;
         if (!(back >= 0.0 && back <= window)) return 0;
@@ -1015,10 +1015,10 @@ static int exp_locate(SLSolver *s, SLModel *m, double t0, double h, double t1, d
     double f[SL_DIM(NX)];
     int i, j, k, kfirst = -1, tries;
     if (s->npoly == 0 || !s->jac_valid) return 1;
-    for (k = 0; k < NZ; k++) {
+    for (k = 0; k < NZS; k++) {
         int p0 = s->z0[k] > 0.0, p1 = s->z1[k] > 0.0;
         double root, slope;
-        if (p0 == p1 || p1 == (m->rel[k] != 0)) continue;
+        if (p0 == p1 || p1 == (m->rel[sl_state_relation[k]] != 0)) continue;
         a[0] = s->z0[k];
         for (j = 1; j <= s->npoly; j++) {
             double v = (j == 1) ? s->zdt[k] : 0.0;
@@ -1049,7 +1049,7 @@ static int exp_locate(SLSolver *s, SLModel *m, double t0, double h, double t1, d
         exponential_dense(s, (te - t0) / h, s->xt);
         if (te == t1) copy_x(s->xt, s->x1);
         if (eval_at(s, m, te, s->xt, f)) return -1;
-        model_event_indicators(m, s->zt);
+        model_state_indicators(m, s->zt);
         if (!SL_JACOBIAN_CONSTANT) poly_value(first, s->npoly, te - t0, &slope);
         if (crossed(m, s->z0, s->zt)) {
             /* not affine: a Newton step from the model's values at te must place the root of
@@ -1060,12 +1060,12 @@ static int exp_locate(SLSolver *s, SLModel *m, double t0, double h, double t1, d
             if (!SL_JACOBIAN_CONSTANT && ta > clear && !roots_just_before(s, m, f, 0.25 * half)) {
                 exponential_dense(s, (ta - t0) / h, s->xt);
                 if (eval_at(s, m, ta, s->xt, NULL)) return -1;
-                model_event_indicators(m, s->zt);
+                model_state_indicators(m, s->zt);
                 if (crossed(m, s->z0, s->zt)) return 1;
                 exponential_dense(s, (te - t0) / h, s->xt);
                 if (te == t1) copy_x(s->xt, s->x1);
                 if (eval_at(s, m, te, s->xt, NULL)) return -1;
-                model_event_indicators(m, s->zt);
+                model_state_indicators(m, s->zt);
             }
             *tev = te;
             return 0;
@@ -1111,7 +1111,7 @@ static int locate_event(SLSolver *s, SLModel *m, const SLMethod *meth, double t0
                         double t1, double *tev)
 {
     double a = t0, b = t1;
-    double za[SL_DIM(NZ)], zb[SL_DIM(NZ)];
+    double za[SL_DIM(NZS)], zb[SL_DIM(NZS)];
     double tol = fmax(SL_EVENT_TOL, 8.0 * DBL_EPSILON * fmax(fabs(t0), fabs(t1)));
     int kept_a = 0, kept_b = 0, iter;
 
@@ -1124,9 +1124,9 @@ static int locate_event(SLSolver *s, SLModel *m, const SLMethod *meth, double t0
             tc = a + 0.5 * w;
             kept_a = kept_b = 0;
         } else {
-            for (k = 0; k < NZ; k++) {
+            for (k = 0; k < NZS; k++) {
                 int p = zb[k] > 0.0;
-                if ((s->z0[k] > 0.0) != p && p != (m->rel[k] != 0)) {
+                if ((s->z0[k] > 0.0) != p && p != (m->rel[sl_state_relation[k]] != 0)) {
                     double d = za[k] - zb[k];
                     double tk = (d != 0.0) ? a + w * (za[k] / d) : a + 0.5 * w;
                     if (tk < tc) tc = tk;
@@ -1143,7 +1143,7 @@ static int locate_event(SLSolver *s, SLModel *m, const SLMethod *meth, double t0
             affine_indicators(s, tc - t0, s->xt, s->zt);   /* exact: no evaluation needed */
         } else {
             if (eval_at(s, m, tc, s->xt, NULL)) return -1;
-            model_event_indicators(m, s->zt);
+            model_state_indicators(m, s->zt);
         }
         changed = crossed(m, s->z0, s->zt);
         if (changed) { b = tc; copy_z(zb, s->zt); kept_a++; kept_b = 0; }
@@ -1178,7 +1178,7 @@ static int restart_after_event(SLSolver *s, SLModel *m)
     if (sl_rt_event_iteration(m, 0) < 0) return -1;
     get_states(m, s->x0);
     get_derivatives(m, s->k[0]);
-    model_event_indicators(m, s->z0);
+    model_state_indicators(m, s->z0);
     s->jac_valid = 0;
     return 0;
 }
@@ -1223,7 +1223,7 @@ static int integrate(SLSolver *s, SLModel *m, double t_end)
     }
     get_states(m, s->x0);
     get_derivatives(m, s->k[0]);
-    model_event_indicators(m, s->z0);
+    model_state_indicators(m, s->z0);
     s->jac_valid = 0;
     t_next = model_next_time_event(m);
 
@@ -1286,9 +1286,9 @@ static int integrate(SLSolver *s, SLModel *m, double t_end)
         }
         last_rejected = 0;
         if (s->z1_predicted) s->z1_predicted = 0;   /* z1 from the step, the model not at t1 */
-        else model_event_indicators(m, s->z1);      /* model is at (t1, x1) */
+        else model_state_indicators(m, s->z1);      /* model is at (t1, x1) */
 
-        if (NZ > 0 && crossed(m, s->z0, s->z1)) {
+        if (NZS > 0 && crossed(m, s->z0, s->z1)) {
             double tev;
             int located = 1;
             meth->prepare_dense(s, h);

@@ -103,7 +103,7 @@
 #define SL_JAC_REUSE 20
 #endif
 #if SL_SOLVER_METHOD == SL_METHOD_EXPONENTIAL
-#define SL_MODE_DOUBLES (NKEY + NX * NX + NX + NZ * NX + NZ + 1)
+#define SL_MODE_DOUBLES (NKEY + NX * NX + NX + NZS * NX + NZS + 1)
 #if SL_MODE_DOUBLES <= 32768
 #define SL_MODE_SLOTS 16
 #elif SL_MODE_DOUBLES <= 524288
@@ -165,7 +165,7 @@
 typedef struct SLModeEntry {
     double key[SL_DIM(NKEY)];     /* model_mode_key */
     double jac[SL_DIM(NX) * SL_DIM(NX)], ft[SL_DIM(NX)];
-    double zjac[SL_DIM(NZ) * SL_DIM(NX)], zdt[SL_DIM(NZ)];
+    double zjac[SL_DIM(NZS) * SL_DIM(NX)], zdt[SL_DIM(NZS)];
     double norm;                  /* |J| (infinity norm) */
     long born;                    /* n_steps when it was computed */
     unsigned long version;        /* the solver's jac_version of this Jacobian */
@@ -190,7 +190,7 @@ typedef struct SLSolver {
     double f1[SL_DIM(NX)];        /* f(t1, x1) at the end of a step (FSAL) */
     double k[7][SL_DIM(NX)];      /* k[0] = f(t, x0); stages (DOPRI) / U_1..U_6 (RODAS) */
     double cont[5][SL_DIM(NX)];   /* dense output coefficients */
-    double z0[SL_DIM(NZ)], z1[SL_DIM(NZ)], zt[SL_DIM(NZ)];
+    double z0[SL_DIM(NZS)], z1[SL_DIM(NZS)], zt[SL_DIM(NZS)];
     /* Rosenbrock: Jacobian, df/dt, LU factors of W */
     int jac_valid;                /* jac, ft belong to the current (t, x0) */
     double jac[SL_DIM(NX) * SL_DIM(NX)], lu[SL_DIM(NX) * SL_DIM(NX)];
@@ -199,7 +199,7 @@ typedef struct SLSolver {
     /* dz/dx and dz/dt with J: for a model affine between events the event
      * indicators are affine too, and the exponential method locates events
      * on z0 + dz/dx (x - x0) + dz/dt (t - t0) without evaluating the model */
-    double zjac[SL_DIM(NZ) * SL_DIM(NX)], zdt[SL_DIM(NZ)];
+    double zjac[SL_DIM(NZS) * SL_DIM(NX)], zdt[SL_DIM(NZS)];
     int z1_predicted;             /* the step set z1 from zjac, zdt and did not evaluate at t1 */
     /* exponential method: the step's series y(tau) = sum_k poly[k] tau^(k+1), k < npoly
      * (npoly = 0: the matrix exponential instead), its step hstep, the forcing by time and
