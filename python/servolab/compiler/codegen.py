@@ -449,7 +449,7 @@ def _evaluation(model, plan, c, names, assign):
     out = []
     # the evaluation: the part the solver needs at every evaluation, and the rest
     held = _held_symbols(model)
-    cache = _LUCache()
+    cache = _LUCache(model)
     helpers = []
     index = {id(step): k for k, step in enumerate(list(model.steps) + list(model.alias_steps))}
 
@@ -967,10 +967,10 @@ def _mode_key(model, c, exponential):
 
 def _cache_defines(model, solved):
     held = _held_symbols(model)
-    cache = _LUCache()
+    cache = _LUCache(model)
     for step in model.steps:
         if isinstance(step, LinearSystem) and all(e.free_symbols <= held for row in step.matrix for e in row):
-            cache.allocate(len(step.unknowns), len(_varying_entries(step)), _parts_size(step, solved))
+            cache.allocate(step, _parts_size(step, solved))
     return [f"#define NLC {cache.systems}", f"#define NLS {cache.slots}", f"#define NLU {cache.doubles}",
             f"#define NLP {cache.pivots}"]
 
@@ -987,29 +987,66 @@ def _varying_entries(step):
             if not e.is_number]
 
 
+class _CacheSlots(NamedTuple):
+    """Where one linear system's cached factors live (:meth:`_LUCache.allocate`)."""
+
+    system: int          # index into lu_last
+    stamp: int           # first slot's index into lu_stamp
+    slots: int
+    offset: int          # first double in lu
+    pivots: int          # first index in lu_piv
+    nv: int              # varying entries stored per slot (0: slots by mode)
+    stride: int          # doubles per slot
+    mode: list | None    # the Boolean symbols whose values select the slot
+
+
 class _LUCache:
     """Offsets of the cached factors in SLModel.lu / lu_piv / lu_stamp / lu_last.
 
-    A system whose matrix changes only at events keeps the factors of the
-    last few matrices it had (switch modes alternate): per slot its varying
-    entries, LU factors and the parts of its solution if kept (``nv + n*n +
-    parts`` doubles), ``n`` pivots and a stamp.
+    A system whose matrix changes only at events keeps the factors of the matrices it had (switch
+    modes alternate), with the parts of its solution if kept, ``n`` pivots and a stamp per slot.
+    A matrix that reads, besides parameters, at most :attr:`MODE_BITS` Booleans (a bridge's gates
+    and diode states) has a slot for each mode of them, the Booleans' bits its index; any other
+    keeps its last few matrices, with their varying entries to find them again (least recently
+    used slot replaced).
     """
 
     #: slots per system, fewer for large ones (at most ~0.5 MB each)
     MAX_SLOTS = 8
     SLOT_BUDGET = 65536
+    MODE_BITS = 5
 
-    def __init__(self):
+    def __init__(self, model):
+        self.parameters = {v.symbol for v in model.variables if v.variability == "fixed"}
+        self.booleans = {v.symbol for v in model.variables if v.type == "Boolean"}
+        self.booleans |= {rel.symbol for rel in model.relations}
         self.systems = 0
         self.slots = 0
         self.doubles = 0
         self.pivots = 0
 
-    def allocate(self, n, nv, parts=0):
+    def mode(self, entries):
+        """The Boolean symbols the varying `entries` read besides parameters, sorted by name, if
+        they read nothing else and are few enough to index slots."""
+        read = set().union(*(e.free_symbols for _, e in entries)) - self.parameters
+        if read <= self.booleans and len(read) <= self.MODE_BITS:
+            return sorted(read, key=default_sort_key)
+        return None
+
+    def allocate(self, step, parts=0):
+        """The :class:`_CacheSlots` of a linear system whose matrix only changes at events
+        (`parts`: doubles kept with its factors, :func:`_parts_size`)."""
+        n = len(step.unknowns)
+        entries = _varying_entries(step)
+        mode = self.mode(entries) if entries else None
+        if mode is not None and (n * n + parts) << len(mode) <= self.SLOT_BUDGET:
+            nv, slots = 0, 1 << len(mode)
+        else:
+            mode, nv = None, len(entries)
         stride = nv + n * n + parts
-        slots = 1 if nv == 0 else max(1, min(self.MAX_SLOTS, self.SLOT_BUDGET // stride))
-        where = (self.systems, self.slots, slots, self.doubles, self.pivots)
+        if mode is None:
+            slots = 1 if nv == 0 else max(1, min(self.MAX_SLOTS, self.SLOT_BUDGET // stride))
+        where = _CacheSlots(self.systems, self.slots, slots, self.doubles, self.pivots, nv, stride, mode)
         self.systems += 1
         self.slots += slots
         self.doubles += slots * stride
@@ -1050,21 +1087,32 @@ def _cached_linear_system(step, c, assign, cache, c_rhs, parts=None):
     second adds them up."""
     n = len(step.unknowns)
     entries = _varying_entries(step)
-    nv = len(entries)
-    kept = _parts_size(step, {id(step): parts} if parts else {})
-    stride = nv + n * n + kept
-    system, stamp, slots, off, piv_off = cache.allocate(n, nv, kept)
-    factor = [f"    {{ /* factors of the linear system for {_comment(step.unknowns)}; matrix constant between "
-              "events */",
-              f"        double v[{max(nv, 1)}], *LU;",
-              "        int *piv, fresh, slot;"]
-    factor += [f"        v[{j}] = {c(e)};" for j, (_, e) in enumerate(entries)]
-    factor.append(f"        slot = sl_lu_cache(m, {system}, {stamp}, {slots}, m->lu + {off}, {stride}, {nv}, v, "
-                  "&fresh);")
-    factor.append("        if (fresh) {")
+    where = cache.allocate(step, _parts_size(step, {id(step): parts} if parts else {}))
+    system, stamp, off, piv_off, nv, stride = (where.system, where.stamp, where.offset, where.pivots,
+                                               where.nv, where.stride)
+    comment = f"    {{ /* factors of the linear system for {_comment(step.unknowns)}; matrix constant between events"
+    if where.mode is not None:
+        bits = " | ".join(f"(({c(b)} != 0) << {k})" for k, b in enumerate(where.mode)) or "0"
+        modes = f"a slot for each mode of {_comment(where.mode)}" if where.mode else "of parameters only"
+        factor = [comment + f", {modes} */",
+                  "        double *LU;",
+                  "        int *piv;",
+                  f"        const int slot = {bits};",
+                  f"        m->lu_last[{system}] = slot;",
+                  f"        if (!m->lu_stamp[{stamp} + slot]) {{",
+                  f"            m->lu_stamp[{stamp} + slot] = 1;"]
+        stored = {}
+    else:
+        factor = [comment + " */",
+                  f"        double v[{max(nv, 1)}], *LU;",
+                  "        int *piv, fresh, slot;"]
+        factor += [f"        v[{j}] = {c(e)};" for j, (_, e) in enumerate(entries)]
+        factor.append(f"        slot = sl_lu_cache(m, {system}, {stamp}, {where.slots}, m->lu + {off}, {stride}, "
+                      f"{nv}, v, &fresh);")
+        factor.append("        if (fresh) {")
+        stored = {idx: f"v[{j}]" for j, (idx, _) in enumerate(entries)}
     factor.append(f"            LU = m->lu + {off} + slot * {stride} + {nv};")
     factor.append(f"            piv = m->lu_piv + {piv_off} + slot * {n};")
-    stored = {idx: f"v[{j}]" for j, (idx, _) in enumerate(entries)}
     for i, row in enumerate(step.matrix):
         for j, e in enumerate(row):
             idx = i * n + j

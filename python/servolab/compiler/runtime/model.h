@@ -103,13 +103,15 @@ typedef struct SLModel {
     int initial;
     /* warning-level assertions currently failing (logged once per failure) */
     int warned[SL_DIM(NA)];
-    /* Linear systems whose matrix only changes at events (switch modes,
-     * parameters) keep the LU factors of their last few matrices here
-     * (sl_lu_cache): a mode seen before is not factored again.  Emptied when the
-     * parameters are computed (what is kept with the factors may read them). */
+    /* Linear systems whose matrix only changes at events (switch modes, parameters) keep the
+     * LU factors of their matrices here, a slot per mode of the few Booleans the matrix reads
+     * (the slot's index their bits) or their last few matrices (sl_lu_cache): a mode seen
+     * before is not factored again.  Emptied when the parameters are computed (what is kept
+     * with the factors may read them). */
     double lu[SL_DIM(NLU)];
     int lu_piv[SL_DIM(NLP)];
-    unsigned long lu_stamp[SL_DIM(NLS)];   /* 0: empty slot, else lu_clock at its last use */
+    unsigned long lu_stamp[SL_DIM(NLS)];   /* 0: empty slot, else lu_clock at its last use (1: filled,
+                                            * for a system with a slot per mode of its Booleans) */
     unsigned long lu_clock;
     int lu_last[SL_DIM(NLC)];              /* per system: the slot used last, tried first */
     /* Set by the generated code (through sl_log_error) when an evaluation
