@@ -103,17 +103,6 @@ typedef struct SLModel {
     int initial;
     /* warning-level assertions currently failing (logged once per failure) */
     int warned[SL_DIM(NA)];
-    /* Linear systems whose matrix only changes at events (switch modes, parameters) keep the
-     * LU factors of their matrices here, a slot per mode of the few Booleans the matrix reads
-     * (the slot's index their bits) or their last few matrices (sl_lu_cache): a mode seen
-     * before is not factored again.  Emptied when the parameters are computed (what is kept
-     * with the factors may read them). */
-    double lu[SL_DIM(NLU)];
-    int lu_piv[SL_DIM(NLP)];
-    unsigned long lu_stamp[SL_DIM(NLS)];   /* 0: empty slot, else lu_clock at its last use (1: filled,
-                                            * for a system with a slot per mode of its Booleans) */
-    unsigned long lu_clock;
-    int lu_last[SL_DIM(NLC)];              /* per system: the slot used last, tried first */
     /* Set by the generated code (through sl_log_error) when an evaluation
      * fails; the runtime then returns fmi2Error. */
     int failed;
@@ -130,7 +119,24 @@ typedef struct SLModel {
     int evaluated;
     /* Opaque pointer to the runtime's instance, for logging. */
     void *instance;
+    /* ---- caches from here on: what SL_MODEL_STATE_SIZE leaves out ---- */
+    /* Linear systems whose matrix only changes at events (switch modes, parameters) keep the
+     * LU factors of their matrices here, a slot per mode of the few Booleans the matrix reads
+     * (the slot's index their bits) or their last few matrices (sl_lu_cache): a mode seen
+     * before is not factored again.  Emptied when the parameters are computed (what is kept
+     * with the factors may read them). */
+    double lu[SL_DIM(NLU)];
+    int lu_piv[SL_DIM(NLP)];
+    unsigned long lu_stamp[SL_DIM(NLS)];   /* 0: empty slot, else lu_clock at its last use (1: filled,
+                                            * for a system with a slot per mode of its Booleans) */
+    unsigned long lu_clock;
+    int lu_last[SL_DIM(NLC)];              /* per system: the slot used last, tried first */
 } SLModel;
+
+/* The bytes of an SLModel before its caches: what the solver copies to redo an event at the end
+ * of a step (a copy's caches stay valid: they depend on parameters and modes alone, and the
+ * held values that pick a slot are computed again after it is restored). */
+#define SL_MODEL_STATE_SIZE offsetof(SLModel, lu)
 
 /* Tables generated in model.c */
 SL_UNIT_LOCAL const unsigned int sl_state_vr[SL_DIM(NX)];      /* value reference of each state x[i] */

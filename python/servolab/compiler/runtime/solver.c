@@ -1205,7 +1205,7 @@ static int integrate(SLSolver *s, SLModel *m, double t_end)
             void *instance = m->instance;
             for (vr = 0; vr < NR; vr++)
                 if (sl_var_causality[vr] == SL_INPUT) s->pending.r[vr] = m->r[vr];
-            *m = s->pending;
+            memcpy(m, &s->pending, SL_MODEL_STATE_SIZE);
             m->instance = instance;
             m->held_stale = 1;
         }
@@ -1321,7 +1321,7 @@ static int integrate(SLSolver *s, SLModel *m, double t_end)
 #endif
         if (clipped && time_event && t1 == t_stop) {
             if (t1 == t_end) {
-                s->pending = *m;
+                memcpy(&s->pending, m, SL_MODEL_STATE_SIZE);
                 s->has_pending = 1;
             }
             s->n_time_events++;
