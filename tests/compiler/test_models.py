@@ -11,6 +11,7 @@ rumoca's independent simulator.
 """
 
 import math
+import zipfile
 
 import fmpy
 import numpy as np
@@ -369,6 +370,40 @@ def _rc_cs_loop(plant, tolerance, step=0.1, stop=0.2, t_on=None):
 
 def _rc_analytic(t, t_on=0.05, U=5.0, RC=0.02):
     return 0.0 if t < t_on else U * (1.0 - math.exp(-(t - t_on) / RC))
+
+
+def cf_sampled_bridge(t, V0=10.0, C4=1e-4, R2=50.0, T=0.05, R1=100.0, R3=300.0, R4=400.0, R5=500.0):
+    """SampledBridge's node potentials: per sampling interval the capacitor relaxes to the
+    Thevenin voltage of node C, the intervals chained at their ends."""
+    vC_start, vB, vC = 0.0, np.empty_like(t), np.empty_like(t)
+    for k in range(1, int(t[-1] / T) + 2):
+        Rs = R2 * (1 + abs(k - 10))
+        gB = 1 / R1 + 1 / Rs + 1 / R5
+        # node C with the capacitor open: (V0 - vC)/R3 + (vB - vC)/R5 = vC/R4, vB from node B
+        Vth = (V0 / R3 + V0 / (R1 * R5 * gB)) / (1 / R3 + 1 / R4 + 1 / R5 - 1 / (R5 * R5 * gB))
+        Rth = 1 / (1 / R3 + 1 / R4 + 1 / (R5 + 1 / (1 / R1 + 1 / Rs)))
+        inside = (t >= (k - 1) * T) & (t < k * T)
+        tau = t[inside] - (k - 1) * T
+        vC[inside] = Vth + (vC_start - Vth) * np.exp(-tau / (C4 * Rth))
+        vB[inside] = (V0 / R1 + vC[inside] / R5) / gB
+        vC_start = Vth + (vC_start - Vth) * math.exp(-T / (C4 * Rth))
+    return vB, vC
+
+
+def test_matrix_of_a_discrete_real_is_factored_again_after_eviction(plant, fmu):
+    """SampledBridge's matrix reads a discrete Real, so its factors are kept in slots found again by
+    their entries; its 10 values (down and up again) are more than the 8 slots: the values seen
+    again after an eviction are factored afresh, those still kept reused, and both agree with the
+    closed form."""
+    source = zipfile.ZipFile(fmu("SampledBridge")).read("sources/model.c").decode()
+    assert source.count("sl_lu_cache(") == 1          # the search path, not a slot per mode
+    t = np.arange(0.0037, 1.0, 0.0125)                # no sample on an event (k*T)
+    p = plant("SampledBridge")
+    p.initialize()
+    got = p.sample(t, ["vB", "vC"])
+    vB, vC = cf_sampled_bridge(t)
+    np.testing.assert_allclose(got[:, 0], vB, rtol=1e-7)
+    np.testing.assert_allclose(got[:, 1], vC, rtol=1e-7, atol=1e-9)
 
 
 def test_switched_rc_event_inside_cs_step(plant):
