@@ -95,15 +95,41 @@ def torques(t):
     return (0.8 * np.sin(3 * t) + 0.3, 0.25 * np.cos(5 * t))
 
 
+def held_torques(torque, times):
+    """The torque held over each step [times[k], times[k+1]], evaluated midway (ZOH)."""
+    return np.array([torque(0.5 * (a + b)) for a, b in zip(times[:-1], times[1:])])
+
+
 def cs_trace(path, x0, times, torque=None):
+    """Co-Simulation states at `times`; `torque` (if given) held over each step (ZOH)."""
+    held = None if torque is None else held_torques(torque, times)
     with Plant.open(path, start_values(x0), tolerance=TOL) as arm:
         rows = [arm.get(STATES)]
-        for t in times[1:]:
-            if torque is not None:     # piecewise constant over the 1 ms steps, evaluated midway
-                arm.set_values(dict(zip(["tau1", "tau2"], torque(arm.time + 0.5e-3))))
+        for k, t in enumerate(times[1:]):
+            if held is not None:
+                arm.set_values(dict(zip(["tau1", "tau2"], held[k])))
             arm.step_to(t)
             rows.append(arm.get(STATES))
     return np.array(rows).T
+
+
+def me_trace(path, x0, times, torque=None):
+    """Model Exchange (fmpy's CVode at tolerance TOL) on the uniform grid `times`: (time, states).
+    `torque` (if given) is held over each step as in cs_trace: an input table with both values
+    at every step instant, which fmpy treats as input events (the integrator stops and restarts
+    there)."""
+    signals = None
+    if torque is not None:
+        held = held_torques(torque, times)
+        signals = np.zeros(2 * held.shape[0], dtype=[(n, float) for n in ("time", "tau1", "tau2",
+                                                                         "F_x", "F_y")])
+        signals["time"] = np.repeat(times, 2)[1:-1]          # t0, t1, t1, t2, t2, ..., tN
+        signals["tau1"], signals["tau2"] = np.repeat(held, 2, axis=0).T
+    res = simulate_fmu(str(path), fmi_type="ModelExchange", stop_time=times[-1],
+                       output_interval=times[1] - times[0], relative_tolerance=TOL,
+                       start_values=start_values(x0), input=signals, output=STATES,
+                       record_events=False)
+    return res["time"], np.array([res[name] for name in STATES])
 
 
 @pytest.mark.parametrize("pose", POSES, ids=list(POSES))
@@ -112,12 +138,10 @@ def test_free_swing_matches_closed_form_cs_and_me(fmu, tube, pose):
     times = np.linspace(0.0, 5.0, 501)
     ref = reference(POSES[pose], times)
     cs = cs_trace(path, POSES[pose], times)
-    me = simulate_fmu(str(path), fmi_type="ModelExchange", stop_time=5.0, output_interval=0.01,
-                      relative_tolerance=TOL, start_values=start_values(POSES[pose]), output=STATES)
+    me_time, me = me_trace(path, POSES[pose], times)
     for k, name in enumerate(STATES):
         tube("TwoLinkArm", f"CS {pose}: {name}", times, ref[k], times, cs[k], kind="CS/closed form")
-        tube("TwoLinkArm", f"ME {pose}: {name}", times, ref[k], me["time"], me[name],
-             kind="ME/closed form")
+        tube("TwoLinkArm", f"ME {pose}: {name}", times, ref[k], me_time, me[k], kind="ME/closed form")
 
 
 @pytest.mark.parametrize("changed", [dict(g=0.0), dict(g=3.0, l1=0.4, lc1=0.1),
@@ -137,26 +161,33 @@ def test_changed_parameters_match_closed_form(fmu, tube, changed):
              kind="CS/closed form")
 
 
-def test_time_varying_torques_match_closed_form(fmu, tube):
-    """Torques held over 1 ms steps in CS; the reference holds the same values (ZOH)."""
+def test_time_varying_torques_match_closed_form_cs_and_me(fmu, tube):
+    """Torques held over 1 ms steps (ZOH, the value at mid-step) in CS and ME; the reference
+    integrates the closed form step by step with the same held values."""
     dt = 1e-3
     times = np.arange(0, 5001) * dt
-
-    def held(t):
-        return torques((math.floor(t / dt + 1e-9) + 0.5) * dt)
-
     x0 = [0.2, 0.4, 0.0, 0.0]
     ref = np.empty((4, times.size))
     ref[:, 0] = x0
     x = np.array(x0)
-    for k in range(times.size - 1):         # integrate piece by piece: the torque jumps
-        sol = solve_ivp(closed_form_rhs(lambda t, k=k: held(k * dt)), (times[k], times[k + 1]), x,
+    for k, tau in enumerate(held_torques(torques, times)):  # piece by piece: the torque jumps
+        sol = solve_ivp(closed_form_rhs(lambda t, tau=tau: tau), (times[k], times[k + 1]), x,
                         method="DOP853", rtol=1e-12, atol=1e-12)
         x = sol.y[:, -1]
         ref[:, k + 1] = x
-    cs = cs_trace(fmu(ARM), x0, times, torque=torques)
+    path = fmu(ARM)
+    cs = cs_trace(path, x0, times, torque=torques)
+    me_time, me = me_trace(path, x0, times, torque=torques)
+    assert me_time.size == times.size and np.allclose(me_time, times, rtol=0, atol=1e-12)
+    ratios = {}
     for k, name in enumerate(STATES):
-        tube("TwoLinkArm", f"CS torques: {name}", times, ref[k], times, cs[k], kind="CS/closed form")
+        for kind, t, y in (("CS", times, cs[k]), ("ME", me_time, me[k])):
+            res = tube("TwoLinkArm", f"{kind} torques: {name}", times, ref[k], t, y,
+                       kind=f"{kind}/closed form")
+            ratios[f"{kind} {name}"] = (res.max_relative_error, res.max_tube_ratio)
+    for key, (err, ratio) in ratios.items():
+        print(f"TwoLinkArm time-varying torques {key}: max relative error {err:.3g}, "
+              f"tube ratio {ratio:.3g}")
 
 
 def test_energy_is_conserved_without_friction(fmu):
