@@ -39,31 +39,39 @@ def total_energy(q1, q2, w1, w2, i1, i2, g=P["g"]):
     return links + rotors + housing + 0.5 * L * (i1 ** 2 + i2 ** 2)
 
 
-def test_energy_balance_over_a_move(fmu):
-    """Electrical energy in (sum of u*i dt) = change of the stored energy + R i^2 losses (no
-    damping), to 1e-6 relative: checks the reaction torque of drive 2 on link 1 and the
-    reflected rotor inertias."""
+@pytest.mark.parametrize("b1,b2", [(0.0, 0.0), (0.02, 0.01)], ids=["undamped", "damped"])
+def test_energy_balance_over_a_move(fmu, b1, b2):
+    """Electrical energy in (sum of u*i dt) = change of the stored energy + R i^2 losses +
+    joint damping losses (sum of (b1 w1^2 + b2 w2^2) dt; the Revolute's viscous torque -b*w acts
+    on the joint's relative speed), to 1e-6 relative: checks the reaction torque of drive 2 on
+    link 1, the reflected rotor inertias and, damped, that b1, b2 dissipate b*w^2 at the
+    joints.  Every integral is Simpson's rule over the same samples."""
     from scipy.integrate import simpson
 
     def grid(t0, t1):    # 1 us steps while the armature current settles (L/R = 34 us)
         return np.concatenate([t0 + np.arange(0, 500) * 1e-6, np.arange(t0 + 5e-4, t1 + 1e-12, 2e-5)])
 
     segments = [(grid(0.0, 0.2), (6.0, -3.0)), (grid(0.2, 0.5), (-4.0, 5.0))]
-    e_in = losses = 0.0
+    e_in = losses = damping = 0.0
     traces = []
-    with Plant.open(fmu(ROBOT), {"q1_0": 0.2, "q2_0": 0.6}, tolerance=1e-10) as robot:
+    with Plant.open(fmu(ROBOT), {"q1_0": 0.2, "q2_0": 0.6, "b1": b1, "b2": b2},
+                    tolerance=1e-10) as robot:
         for times, voltages in segments:
             robot.set_values(dict(zip(["u1", "u2"], voltages)))
             y = np.vstack([robot.get(NAMES), robot.sample(times[1:], NAMES)]).T
             e_in += simpson(voltages[0] * y[4] + voltages[1] * y[5], x=times)
             losses += simpson(DRIVE["R"] * (y[4] ** 2 + y[5] ** 2), x=times)
+            damping += simpson(b1 * y[2] ** 2 + b2 * y[3] ** 2, x=times)
             traces.append(y)
     q1, q2, w1, w2, i1, i2 = np.hstack(traces)
     assert np.max(np.abs(w2)) > 1.0 and np.max(np.abs(i1)) > 1.0      # a real move
+    if b1 or b2:    # the damping term weighs far more than the tolerance in the balance
+        assert damping > 1e-2 * e_in
     stored = total_energy(q1, q2, w1, w2, i1, i2)
-    balance = e_in - losses - (stored[-1] - stored[0])
-    print(f"TwoAxisRobot energy: in {e_in:.6g} J, R losses {losses:.6g} J, stored "
-          f"{stored[-1] - stored[0]:.6g} J, residual {balance:.3g} J")
+    balance = e_in - losses - damping - (stored[-1] - stored[0])
+    print(f"TwoAxisRobot energy (b1={b1}, b2={b2}): in {e_in:.6g} J, R losses {losses:.6g} J, "
+          f"damping losses {damping:.6g} J, stored {stored[-1] - stored[0]:.6g} J, "
+          f"residual {balance:.3g} J ({abs(balance) / e_in:.3g} of the input)")
     assert abs(balance) <= 1e-6 * e_in
 
 
