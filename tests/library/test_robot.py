@@ -78,10 +78,15 @@ def test_energy_balance_over_a_move(fmu, b1, b2):
 def test_joint1_with_joint2_locked_matches_voltage_drive(fmu, tube):
     """g = 0, joint 2 locked by a very stiff damper: joint 1 is a geared motor driving the
     arm's inertia about the shoulder (links, drive 2's housing at l1, rotor 2 turning with
-    link 1), the single-joint VoltageDrive with that load inertia and no bearing damping."""
+    link 1), the single-joint VoltageDrive with that load inertia and no bearing damping.
+    The load inertia is the lecture notes' H11 (eq. 7.1.12-a as corrected in ch. 7.2) at the
+    locked elbow angle plus what link 1 carries for drive 2: its housing (point mass m_drive2
+    at the elbow, l1 from the shoulder, and its own I_drive2) and rotor 2 (Im2, turning with
+    link 1 while its joint does not move)."""
     q2 = 0.7
-    H11 = arm_model.inertia_matrix(arm_model.ArmParameters(**{k: P[k] for k in P}), [0.0, q2])[0, 0]
-    inertia = H11 + M_D2 * P["l1"] ** 2 + I_D2 + DRIVE["Im"]
+    m1, m2, l1, lc1, lc2, I1, I2 = (P[k] for k in ("m1", "m2", "l1", "lc1", "lc2", "I1", "I2"))
+    H11 = m1 * lc1 ** 2 + I1 + m2 * (l1 ** 2 + lc2 ** 2 + 2 * l1 * lc2 * math.cos(q2)) + I2
+    inertia = H11 + M_D2 * l1 ** 2 + I_D2 + DRIVE["Im"]
     times = np.arange(0, 501) * 1e-3
     names = ["q1", "w1", "i1"]
     with Plant.open(fmu(ROBOT), {"g": 0.0, "q2_0": q2, "b2": 1e5, "u1": 12.0},
@@ -93,8 +98,10 @@ def test_joint1_with_joint2_locked_matches_voltage_drive(fmu, tube):
         single = np.vstack([drive.get(["phi_l", "w_l", "i"]),
                             drive.sample(times[1:], ["phi_l", "w_l", "i"])])
     for k, name in enumerate(names):
-        tube("TwoAxisRobot", f"joint 2 locked: {name}", times, single[:, k], times, locked[:, k],
-             kind="locked/VoltageDrive")
+        res = tube("TwoAxisRobot", f"joint 2 locked: {name}", times, single[:, k], times,
+                   locked[:, k], kind="locked/VoltageDrive")
+        print(f"joint 2 locked, load inertia {inertia:.6g} kg.m2: {name} max relative error "
+              f"{res.max_relative_error:.3g}, tube ratio {res.max_tube_ratio:.3g}")
 
 
 def test_encoders_on_the_motor_shafts_count_their_joint(fmu):
