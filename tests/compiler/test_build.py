@@ -17,19 +17,24 @@ ROOT = Path(__file__).resolve().parents[2]
 LIBRARY = ROOT / "modelica" / "ServoLab"
 
 
-def _build_in_subprocess(model, out_dir, seed):
+def _build_in_subprocesses(model, builds):
+    """Build `model` into each out_dir of `builds` [(out_dir, hash seed)], one process per build,
+    side by side; the paths of the FMUs."""
     code = "import sys, servolab; servolab.build_fmu(sys.argv[1], sys.argv[2], sys.argv[3])"
-    env = dict(os.environ, PYTHONHASHSEED=str(seed))
-    subprocess.run([sys.executable, "-c", code, str(LIBRARY), model, str(out_dir)], check=True, env=env,
-                   timeout=300)
-    return out_dir / (model.rsplit(".", 1)[-1] + ".fmu")
+    procs = [subprocess.Popen([sys.executable, "-c", code, str(LIBRARY), model, str(out_dir)],
+                              env=dict(os.environ, PYTHONHASHSEED=str(seed))) for out_dir, seed in builds]
+    for proc in procs:
+        assert proc.wait(timeout=300) == 0, proc.args
+    return [out_dir / (model.rsplit(".", 1)[-1] + ".fmu") for out_dir, _ in builds]
 
 
-@pytest.mark.parametrize("model", ["ServoLab.Plants.VoltageDrive", "ServoLab.Plants.PWMDrive"])
+@pytest.mark.parametrize("model", ["ServoLab.Plants.VoltageDrive", "ServoLab.Plants.PWMDrive",
+                                   "ServoLab.Plants.TwoAxisRobotPWM"])
 def test_same_sources_give_identical_fmus(tmp_path, model):
-    # different hash seeds change set/dict iteration orders inside Python
-    a = _build_in_subprocess(model, tmp_path / "a", 1)
-    b = _build_in_subprocess(model, tmp_path / "b", 2)
+    # different hash seeds change set/dict iteration orders inside Python; TwoAxisRobotPWM, the
+    # largest arm plant, adds what only the arms generate: index reduction of the planar chain,
+    # the torn linear system for accelerations and constraint forces, the held subexpressions
+    a, b = _build_in_subprocesses(model, [(tmp_path / "a", 1), (tmp_path / "b", 2)])
     with zipfile.ZipFile(a) as za, zipfile.ZipFile(b) as zb:
         assert za.namelist() == zb.namelist()
         for name in za.namelist():

@@ -19,7 +19,10 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
-MODELS = ["ServoLab.Plants.VoltageDrive", "ServoLab.Plants.PWMDrive"]
+# TwoAxisRobotPWM: the largest arm plant (index-reduced planar chain, torn linear system,
+# held subexpressions, two switched bridges)
+MODELS = ["ServoLab.Plants.VoltageDrive", "ServoLab.Plants.PWMDrive", "ServoLab.Plants.TwoAxisRobotPWM"]
+NAMES = [m.rsplit(".", 1)[-1] for m in MODELS]
 SINGLE_FILE = "Assertions"   # tests/models/Assertions.mo: error and warning asserts with locations
 
 
@@ -68,15 +71,14 @@ def builds(tmp_path_factory):
     procs.append(_run([str(b / "tests" / "models" / f"{SINGLE_FILE}.mo"), "--model", SINGLE_FILE,
                        "--out", str(b / "out")], top, tmp_b, 20))
     _wait(procs)
-    names = [m.rsplit(".", 1)[-1] for m in MODELS]
-    fmus_a = {n: a / "fmus" / f"{n}.fmu" for n in names}
+    fmus_a = {n: a / "fmus" / f"{n}.fmu" for n in NAMES}
     fmus_a[SINGLE_FILE] = a / "out" / f"{SINGLE_FILE}.fmu"
-    fmus_b = {n: b / "out" / f"{n}.fmu" for n in names + [SINGLE_FILE]}
+    fmus_b = {n: b / "out" / f"{n}.fmu" for n in NAMES + [SINGLE_FILE]}
     forbidden = [str(a), str(b), str(top), str(ROOT), tmp_a.name, tmp_b.name, "servolab-"]
     return fmus_a, fmus_b, forbidden
 
 
-@pytest.mark.parametrize("name", ["VoltageDrive", "PWMDrive", SINGLE_FILE])
+@pytest.mark.parametrize("name", NAMES + [SINGLE_FILE])
 def test_fmus_from_two_checkouts_are_identical(builds, name):
     fmus_a, fmus_b, _ = builds
     ma, mb = _members(fmus_a[name]), _members(fmus_b[name])
@@ -86,7 +88,7 @@ def test_fmus_from_two_checkouts_are_identical(builds, name):
     assert fmus_a[name].read_bytes() == fmus_b[name].read_bytes()
 
 
-@pytest.mark.parametrize("name", ["VoltageDrive", "PWMDrive", SINGLE_FILE])
+@pytest.mark.parametrize("name", NAMES + [SINGLE_FILE])
 def test_no_file_of_the_fmu_names_a_build_location(builds, name):
     fmus_a, fmus_b, forbidden = builds
     for fmu in (fmus_a[name], fmus_b[name]):
@@ -109,7 +111,7 @@ def test_assert_locations_are_relative_to_the_library(builds):
 
 def test_out_build_records_the_manifest_build_inputs(builds):
     fmus_a, fmus_b, _ = builds
-    for name in ("VoltageDrive", "PWMDrive"):
+    for name in NAMES:
         stamp_manifest = _members(fmus_a[name])["resources/build-inputs.txt"]
         stamp_out = _members(fmus_b[name])["resources/build-inputs.txt"]
         assert len(stamp_manifest) == 64 and stamp_manifest == stamp_out
