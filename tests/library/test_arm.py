@@ -11,9 +11,12 @@ angles theta1 of link 1 from the x axis, theta2 of link 2 relative to link 1, gr
 
 (I1, I2 about the centres of mass; the first printing's lc1^2 inside the m2 term of H11 is
 corrected as in the Lagrangian derivation of ch. 7.2).  Endpoint forces enter as J^T F.
+
+The bad-parameter tests at the end cover every arm plant: TwoLinkArm and the three robots.
 """
 
 import math
+import re
 
 import numpy as np
 import pytest
@@ -226,20 +229,50 @@ def test_holding_torques_are_gravity_minus_jt_f(fmu, q, force):
     np.testing.assert_allclose(holding, expected, rtol=1e-9, atol=1e-12)
 
 
-@pytest.mark.parametrize("name,value,named", [
-    ("l1", 0.0, "l1"), ("l2", -0.1, "l2"), ("m1", -1.0, "m1"), ("I2", -1e-3, "I2"),
-    ("lc1", 0.31, "lc1"), ("lc2", -0.01, "lc2"),
-])
-def test_bad_parameters_are_rejected_at_initialization(fmu, name, value, named):
+ARM_PLANTS = [ARM, "ServoLab.Plants.TwoAxisRobot", "ServoLab.Plants.TwoAxisRobotAveraged",
+              "ServoLab.Plants.TwoAxisRobotPWM"]
+FMI2_ERROR = 3
+BAD_ARM_PARAMETERS = [("l1", 0.0), ("l2", -0.1), ("m1", -1.0), ("I2", -1e-3), ("lc1", 0.31),
+                      ("lc2", -0.01)]
+BAD_DRIVE_PARAMETERS = [("m_drive2", -0.1), ("I_drive2", -1e-6), ("Im2", -1e-7), ("r1", 0.5)]
+
+
+def rejection(path, values):
+    """The error lines of the FMUError that initializing the FMU at `path` with `values` raises:
+    fmi2Error (not a crash, not fmi2Fatal) in fmi2EnterInitializationMode."""
     with pytest.raises(FMUError) as info:
-        Plant.open(fmu(ARM), {name: value}).free()
-    assert info.value.function == "fmi2EnterInitializationMode"
-    assert any(named in line for line in info.value.log), info.value.log
+        Plant.open(path, values).free()
+    error = info.value
+    assert error.function == "fmi2EnterInitializationMode"
+    assert error.status == FMI2_ERROR, error
+    lines = [line for line in error.log if "[ERROR]" in line]
+    assert lines, error.log
+    return lines
 
 
-def test_both_masses_zero_is_rejected(fmu):
-    with pytest.raises(FMUError, match="both 0"):
-        Plant.open(fmu(ARM), {"m1": 0.0, "m2": 0.0}).free()
+def names_parameter(line, name):
+    """`line` names the parameter `name` itself (not a longer name containing it)."""
+    return re.search(rf"(?<![\w.]){re.escape(name)}(?!\w)", line) is not None
+
+
+BAD_CASES = [pytest.param(plant, name, value, id=f"{plant.rsplit('.', 1)[-1]}-{name}={value}")
+             for plant in ARM_PLANTS
+             for name, value in BAD_ARM_PARAMETERS + (BAD_DRIVE_PARAMETERS if plant != ARM else [])]
+
+
+@pytest.mark.parametrize("plant,name,value", BAD_CASES)
+def test_bad_parameters_are_rejected_at_initialization(fmu, plant, name, value):
+    """Every arm plant refuses a bad link parameter (and the robots a bad drive parameter) with
+    fmi2Error in fmi2EnterInitializationMode and an error message naming that parameter."""
+    lines = rejection(fmu(plant), {name: value})
+    assert any(names_parameter(line, name) for line in lines), lines
+
+
+@pytest.mark.parametrize("plant", ARM_PLANTS, ids=lambda m: m.rsplit(".", 1)[-1])
+def test_both_masses_zero_is_rejected(fmu, plant):
+    lines = rejection(fmu(plant), {"m1": 0.0, "m2": 0.0})
+    assert any("both 0" in line and names_parameter(line, "m1") and names_parameter(line, "m2")
+               for line in lines), lines
 
 
 def test_states_are_the_joint_coordinates_and_the_fmu_is_valid(fmu):
