@@ -39,41 +39,54 @@ def total_energy(q1, q2, w1, w2, i1, i2, g=P["g"]):
     return links + rotors + housing + 0.5 * L * (i1 ** 2 + i2 ** 2)
 
 
-def test_energy_balance_over_a_move(fmu):
-    """Electrical energy in (sum of u*i dt) = change of the stored energy + R i^2 losses (no
-    damping), to 1e-6 relative: checks the reaction torque of drive 2 on link 1 and the
-    reflected rotor inertias."""
+@pytest.mark.parametrize("b1,b2", [(0.0, 0.0), (0.02, 0.01)], ids=["undamped", "damped"])
+def test_energy_balance_over_a_move(fmu, b1, b2):
+    """Electrical energy in (sum of u*i dt) = change of the stored energy + R i^2 losses +
+    joint damping losses (sum of (b1 w1^2 + b2 w2^2) dt; the Revolute's viscous torque -b*w acts
+    on the joint's relative speed), to 1e-6 relative: checks the reaction torque of drive 2 on
+    link 1, the reflected rotor inertias and, damped, that b1, b2 dissipate b*w^2 at the
+    joints.  Every integral is Simpson's rule over the same samples."""
     from scipy.integrate import simpson
 
     def grid(t0, t1):    # 1 us steps while the armature current settles (L/R = 34 us)
         return np.concatenate([t0 + np.arange(0, 500) * 1e-6, np.arange(t0 + 5e-4, t1 + 1e-12, 2e-5)])
 
     segments = [(grid(0.0, 0.2), (6.0, -3.0)), (grid(0.2, 0.5), (-4.0, 5.0))]
-    e_in = losses = 0.0
+    e_in = losses = damping = 0.0
     traces = []
-    with Plant.open(fmu(ROBOT), {"q1_0": 0.2, "q2_0": 0.6}, tolerance=1e-10) as robot:
+    with Plant.open(fmu(ROBOT), {"q1_0": 0.2, "q2_0": 0.6, "b1": b1, "b2": b2},
+                    tolerance=1e-10) as robot:
         for times, voltages in segments:
             robot.set_values(dict(zip(["u1", "u2"], voltages)))
             y = np.vstack([robot.get(NAMES), robot.sample(times[1:], NAMES)]).T
             e_in += simpson(voltages[0] * y[4] + voltages[1] * y[5], x=times)
             losses += simpson(DRIVE["R"] * (y[4] ** 2 + y[5] ** 2), x=times)
+            damping += simpson(b1 * y[2] ** 2 + b2 * y[3] ** 2, x=times)
             traces.append(y)
     q1, q2, w1, w2, i1, i2 = np.hstack(traces)
     assert np.max(np.abs(w2)) > 1.0 and np.max(np.abs(i1)) > 1.0      # a real move
+    if b1 or b2:    # the damping term weighs far more than the tolerance in the balance
+        assert damping > 1e-2 * e_in
     stored = total_energy(q1, q2, w1, w2, i1, i2)
-    balance = e_in - losses - (stored[-1] - stored[0])
-    print(f"TwoAxisRobot energy: in {e_in:.6g} J, R losses {losses:.6g} J, stored "
-          f"{stored[-1] - stored[0]:.6g} J, residual {balance:.3g} J")
+    balance = e_in - losses - damping - (stored[-1] - stored[0])
+    print(f"TwoAxisRobot energy (b1={b1}, b2={b2}): in {e_in:.6g} J, R losses {losses:.6g} J, "
+          f"damping losses {damping:.6g} J, stored {stored[-1] - stored[0]:.6g} J, "
+          f"residual {balance:.3g} J ({abs(balance) / e_in:.3g} of the input)")
     assert abs(balance) <= 1e-6 * e_in
 
 
 def test_joint1_with_joint2_locked_matches_voltage_drive(fmu, tube):
     """g = 0, joint 2 locked by a very stiff damper: joint 1 is a geared motor driving the
     arm's inertia about the shoulder (links, drive 2's housing at l1, rotor 2 turning with
-    link 1), the single-joint VoltageDrive with that load inertia and no bearing damping."""
+    link 1), the single-joint VoltageDrive with that load inertia and no bearing damping.
+    The load inertia is the lecture notes' H11 (eq. 7.1.12-a as corrected in ch. 7.2) at the
+    locked elbow angle plus what link 1 carries for drive 2: its housing (point mass m_drive2
+    at the elbow, l1 from the shoulder, and its own I_drive2) and rotor 2 (Im2, turning with
+    link 1 while its joint does not move)."""
     q2 = 0.7
-    H11 = arm_model.inertia_matrix(arm_model.ArmParameters(**{k: P[k] for k in P}), [0.0, q2])[0, 0]
-    inertia = H11 + M_D2 * P["l1"] ** 2 + I_D2 + DRIVE["Im"]
+    m1, m2, l1, lc1, lc2, I1, I2 = (P[k] for k in ("m1", "m2", "l1", "lc1", "lc2", "I1", "I2"))
+    H11 = m1 * lc1 ** 2 + I1 + m2 * (l1 ** 2 + lc2 ** 2 + 2 * l1 * lc2 * math.cos(q2)) + I2
+    inertia = H11 + M_D2 * l1 ** 2 + I_D2 + DRIVE["Im"]
     times = np.arange(0, 501) * 1e-3
     names = ["q1", "w1", "i1"]
     with Plant.open(fmu(ROBOT), {"g": 0.0, "q2_0": q2, "b2": 1e5, "u1": 12.0},
@@ -85,8 +98,10 @@ def test_joint1_with_joint2_locked_matches_voltage_drive(fmu, tube):
         single = np.vstack([drive.get(["phi_l", "w_l", "i"]),
                             drive.sample(times[1:], ["phi_l", "w_l", "i"])])
     for k, name in enumerate(names):
-        tube("TwoAxisRobot", f"joint 2 locked: {name}", times, single[:, k], times, locked[:, k],
-             kind="locked/VoltageDrive")
+        res = tube("TwoAxisRobot", f"joint 2 locked: {name}", times, single[:, k], times,
+                   locked[:, k], kind="locked/VoltageDrive")
+        print(f"joint 2 locked, load inertia {inertia:.6g} kg.m2: {name} max relative error "
+              f"{res.max_relative_error:.3g}, tube ratio {res.max_tube_ratio:.3g}")
 
 
 def test_encoders_on_the_motor_shafts_count_their_joint(fmu):
