@@ -234,7 +234,8 @@ ARM_PLANTS = [ARM, "ServoLab.Plants.TwoAxisRobot", "ServoLab.Plants.TwoAxisRobot
 FMI2_ERROR = 3
 BAD_ARM_PARAMETERS = [("l1", 0.0), ("l2", -0.1), ("m1", -1.0), ("I2", -1e-3), ("lc1", 0.31),
                       ("lc2", -0.01)]
-BAD_DRIVE_PARAMETERS = [("m_drive2", -0.1), ("I_drive2", -1e-6), ("Im2", -1e-7), ("r1", 0.5)]
+BAD_DRIVE_PARAMETERS = [("m_drive2", -0.1), ("I_drive2", -1e-6), ("Im2", -1e-7), ("r1", 0.5), ("R1", -1.0),
+                        ("L2", -1e-6), ("L1", 0.0), ("Im1", 0.0), ("R2", -0.5)]
 
 
 def rejection(path, values):
@@ -258,20 +259,6 @@ def names_parameter(line, name):
 BAD_CASES = [pytest.param(plant, name, value, id=f"{plant.rsplit('.', 1)[-1]}-{name}={value}")
              for plant in ARM_PLANTS
              for name, value in BAD_ARM_PARAMETERS + (BAD_DRIVE_PARAMETERS if plant != ARM else [])]
-# Known defects, kept as strict xfails so that they turn into failures once fixed: a negative
-# armature resistance or inductance of a robot's drive initializes without an error (only
-# "did not raise" is expected; a wrong status or message still fails).
-DRIVE_DEFECT = {
-    "ServoLab.Plants.TwoAxisRobot": "the default drives drop their constrainedby modifiers "
-    "(final R=R1, L=L1, Kt=Kt1, Im=Im1, r=r1, ...): R1 ... r2 have no effect on the plant",
-    "ServoLab.Plants.TwoAxisRobotAveraged": "DCMotor's asserts on the final-bound R, L, Im are "
-    "folded to True at build time although R1 ... reach the equations",
-}
-DRIVE_DEFECT["ServoLab.Plants.TwoAxisRobotPWM"] = DRIVE_DEFECT["ServoLab.Plants.TwoAxisRobotAveraged"]
-BAD_CASES += [pytest.param(plant, name, value, id=f"{plant.rsplit('.', 1)[-1]}-{name}={value}",
-                           marks=pytest.mark.xfail(raises=pytest.fail.Exception, strict=True,
-                                                   reason=f"DID NOT RAISE: {reason}"))
-              for plant, reason in DRIVE_DEFECT.items() for name, value in [("R1", -1.0), ("L2", -1e-6)]]
 
 
 @pytest.mark.parametrize("plant,name,value", BAD_CASES)

@@ -75,7 +75,12 @@ def test_energy_balance_over_a_move(fmu, b1, b2):
     assert abs(balance) <= 1e-6 * e_in
 
 
-def test_joint1_with_joint2_locked_matches_voltage_drive(fmu, tube):
+# drive 1's parameters: the defaults, and all five changed (the plant's R1 ... r1 reach the drive)
+DRIVE1_CASES = [dict(DRIVE), dict(R=3.1, L=1.2e-4, Kt=0.021, Im=9e-7, r=40.0)]
+
+
+@pytest.mark.parametrize("drive1", DRIVE1_CASES, ids=["default", "changed"])
+def test_joint1_with_joint2_locked_matches_voltage_drive(fmu, tube, drive1):
     """g = 0, joint 2 locked by a very stiff damper: joint 1 is a geared motor driving the
     arm's inertia about the shoulder (links, drive 2's housing at l1, rotor 2 turning with
     link 1), the single-joint VoltageDrive with that load inertia and no bearing damping.
@@ -89,11 +94,11 @@ def test_joint1_with_joint2_locked_matches_voltage_drive(fmu, tube):
     inertia = H11 + M_D2 * l1 ** 2 + I_D2 + DRIVE["Im"]
     times = np.arange(0, 501) * 1e-3
     names = ["q1", "w1", "i1"]
-    with Plant.open(fmu(ROBOT), {"g": 0.0, "q2_0": q2, "b2": 1e5, "u1": 12.0},
-                    tolerance=1e-8) as robot:
+    with Plant.open(fmu(ROBOT), {"g": 0.0, "q2_0": q2, "b2": 1e5, "u1": 12.0,
+                                 **{f"{k}1": v for k, v in drive1.items()}}, tolerance=1e-8) as robot:
         locked = np.vstack([robot.get(names), robot.sample(times[1:], names)])
         assert abs(robot.get(["q2"])[0] - q2) < 1e-5     # locked: moved by < 1e-5 rad
-    with Plant.open(fmu("ServoLab.Plants.VoltageDrive"), {"Il": inertia, "b": 0.0, "u": 12.0},
+    with Plant.open(fmu("ServoLab.Plants.VoltageDrive"), {"Il": inertia, "b": 0.0, "u": 12.0, **drive1},
                     tolerance=1e-8) as drive:
         single = np.vstack([drive.get(["phi_l", "w_l", "i"]),
                             drive.sample(times[1:], ["phi_l", "w_l", "i"])])

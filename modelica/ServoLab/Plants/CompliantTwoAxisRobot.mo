@@ -1,24 +1,12 @@
 within ServoLab.Plants;
 model CompliantTwoAxisRobot "2-link arm with a voltage-fed geared DC motor in each joint and a compliant gear output (monolithic reference of the split robot)"
   import SI = ServoLab.SIunits;
-  extends ServoLab.Plants.BaseClasses.PartialTwoLinkArm;
+  extends ServoLab.Plants.BaseClasses.PartialTwoDriveArm;
 
-  parameter SI.Resistance R1=1.9 "Armature resistance of drive 1";
-  parameter SI.Inductance L1=65e-6 "Armature inductance of drive 1";
-  parameter SI.ElectricalTorqueConstant Kt1=13.4e-3 "Torque constant of drive 1";
-  parameter SI.Inertia Im1=5.8e-7 "Rotor inertia of motor 1";
-  parameter Real r1(min=1, unit="1")=66 "Gear reduction of drive 1";
   parameter SI.RotationalSpringConstant c1=2000 "Torsional stiffness of gear 1's output";
   parameter SI.RotationalDampingConstant d1=0.2 "Damping of gear 1's compliance";
-  parameter SI.Resistance R2=1.9 "Armature resistance of drive 2";
-  parameter SI.Inductance L2=65e-6 "Armature inductance of drive 2";
-  parameter SI.ElectricalTorqueConstant Kt2=13.4e-3 "Torque constant of drive 2";
-  parameter SI.Inertia Im2=5.8e-7 "Rotor inertia of motor 2";
-  parameter Real r2(min=1, unit="1")=66 "Gear reduction of drive 2";
   parameter SI.RotationalSpringConstant c2=2000 "Torsional stiffness of gear 2's output";
   parameter SI.RotationalDampingConstant d2=0.2 "Damping of gear 2's compliance";
-  parameter SI.Mass m_drive2=0.15 "Mass of drive 2 (motor and gear housing), carried by link 1 at the elbow";
-  parameter SI.Inertia I_drive2=2e-5 "Moment of inertia of drive 2's housing about the elbow axis";
 
   input SI.Voltage u1(start=0) "Armature voltage of drive 1";
   input SI.Voltage u2(start=0) "Armature voltage of drive 2";
@@ -36,10 +24,7 @@ model CompliantTwoAxisRobot "2-link arm with a voltage-fed geared DC motor in ea
   ServoLab.Drives.VoltageFed drive2(final R=R2, final L=L2, final Kt=Kt2, final Im=Im2, final r=r2) "Joint 2 drive, housing on link 1";
   ServoLab.Rotational.SpringDamper compliance1(final c=c1, final d=d1) "Torsional compliance of gear 1's output";
   ServoLab.Rotational.SpringDamper compliance2(final c=c2, final d=d2) "Torsional compliance of gear 2's output";
-  ServoLab.Mechanics.Planar.Parts.Body drive2Housing(final m=m_drive2, final I=I_drive2) "Mass and inertia of drive 2 at the elbow";
 equation
-  assert(m_drive2 >= 0, "mass m_drive2 must be >= 0");
-  assert(I_drive2 >= 0, "inertia I_drive2 must be >= 0");
   drive1.u = u1;
   drive2.u = u2;
   connect(drive1.flange, compliance1.flange_a);
@@ -48,7 +33,6 @@ equation
   connect(drive2.flange, compliance2.flange_a);
   connect(compliance2.flange_b, elbow.flange_a);
   connect(drive2.support, elbow.support);
-  connect(link1.frame_b, drive2Housing.frame_a);
   annotation (
     experiment(StartTime=0, StopTime=2, Tolerance=1e-6, Interval=1e-3),
     __servolab(solver="rosenbrock"),

@@ -1,7 +1,11 @@
 within ServoLab.Plants;
 model TwoAxisRobot "2-link arm with a voltage-fed geared DC motor in each joint"
   import SI = ServoLab.SIunits;
-  extends ServoLab.Plants.BaseClasses.PartialTwoAxisRobot;
+  extends ServoLab.Plants.BaseClasses.PartialTwoAxisRobot(
+    // the default drives, redeclared: rumoca 0.10.2 drops the constraining clause's modifiers
+    // (R1, L1, ...) from a default that is not
+    redeclare ServoLab.Drives.VoltageFed drive1,
+    redeclare ServoLab.Drives.VoltageFed drive2);
 
   input SI.Voltage u1(start=0) "Armature voltage of drive 1";
   input SI.Voltage u2(start=0) "Armature voltage of drive 2";

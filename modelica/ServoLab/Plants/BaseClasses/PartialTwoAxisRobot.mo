@@ -1,20 +1,7 @@
 within ServoLab.Plants.BaseClasses;
 partial model PartialTwoAxisRobot "2-link arm with a geared DC-motor drive in each joint; joint 2's drive is carried by link 1"
   import SI = ServoLab.SIunits;
-  extends ServoLab.Plants.BaseClasses.PartialTwoLinkArm;
-
-  parameter SI.Resistance R1=1.9 "Armature resistance of drive 1";
-  parameter SI.Inductance L1=65e-6 "Armature inductance of drive 1";
-  parameter SI.ElectricalTorqueConstant Kt1=13.4e-3 "Torque constant of drive 1";
-  parameter SI.Inertia Im1=5.8e-7 "Rotor inertia of motor 1";
-  parameter Real r1(min=1, unit="1")=66 "Gear reduction of drive 1";
-  parameter SI.Resistance R2=1.9 "Armature resistance of drive 2";
-  parameter SI.Inductance L2=65e-6 "Armature inductance of drive 2";
-  parameter SI.ElectricalTorqueConstant Kt2=13.4e-3 "Torque constant of drive 2";
-  parameter SI.Inertia Im2=5.8e-7 "Rotor inertia of motor 2";
-  parameter Real r2(min=1, unit="1")=66 "Gear reduction of drive 2";
-  parameter SI.Mass m_drive2=0.15 "Mass of drive 2 (motor and gear housing), carried by link 1 at the elbow";
-  parameter SI.Inertia I_drive2=2e-5 "Moment of inertia of drive 2's housing about the elbow axis";
+  extends ServoLab.Plants.BaseClasses.PartialTwoDriveArm;
 
   output SI.Angle phi_m1 = drive1.phi_m "Motor 1 shaft angle relative to its housing (encoder 1)";
   output SI.Angle phi_m2 = drive2.phi_m "Motor 2 shaft angle relative to its housing on link 1 (encoder 2)";
@@ -27,17 +14,13 @@ partial model PartialTwoAxisRobot "2-link arm with a geared DC-motor drive in ea
     final R=R1, final L=L1, final Kt=Kt1, final Im=Im1, final r=r1) "Joint 1 drive, housing on the base";
   replaceable ServoLab.Drives.VoltageFed drive2 constrainedby ServoLab.Drives.BaseClasses.PartialGearedMotor(
     final R=R2, final L=L2, final Kt=Kt2, final Im=Im2, final r=r2) "Joint 2 drive, housing on link 1";
-  ServoLab.Mechanics.Planar.Parts.Body drive2Housing(final m=m_drive2, final I=I_drive2) "Mass and inertia of drive 2 at the elbow";
 equation
-  assert(m_drive2 >= 0, "mass m_drive2 must be >= 0");
-  assert(I_drive2 >= 0, "inertia I_drive2 must be >= 0");
   connect(drive1.flange, shoulder.flange_a);
   connect(drive1.support, shoulder.support);
   connect(drive2.flange, elbow.flange_a);
   connect(drive2.support, elbow.support);
-  connect(link1.frame_b, drive2Housing.frame_a);
   annotation (Documentation(info="<html>
-<p>The arm of <a href=\"modelica://ServoLab.Plants.BaseClasses.PartialTwoLinkArm\">PartialTwoLinkArm</a>
+<p>The arm of <a href=\"modelica://ServoLab.Plants.BaseClasses.PartialTwoDriveArm\">PartialTwoDriveArm</a>
 with a <a href=\"modelica://ServoLab.Drives\">joint drive</a> (DC motor and gear, Asada ch. 2.1&ndash;2.2)
 in each joint. Drive 1's housing sits on the base; drive 2's housing sits on link 1 at the elbow:
 its mass and inertia (<code>m_drive2</code>, <code>I_drive2</code>) are carried by link 1 and its
