@@ -336,7 +336,8 @@ def compile_flat_model(flat, identifier):
         states=[by_symbol[x] for x in reduced.states], derivatives=derivative_vrs,
         steps=steps, alias_steps=alias_steps, relations=flat.relations, fixed_checks=fixed_checks,
         when_assignments=list(flat.when_assignments), pre_of=dict(flat.pre_of),
-        assertions=list(flat.assertions),
+        # an assert the front-end evaluated to true at translation checks nothing
+        assertions=[a for a in flat.assertions if a.condition is not sympy.true],
         source_files=list(flat.source_files))
     _dependencies(model)
     return model
