@@ -11,7 +11,7 @@ import math
 
 import numpy as np
 import pytest
-from test_arm import P
+from test_arm import P, gravity
 from test_arm import energy as arm_energy
 
 import servolab
@@ -150,7 +150,7 @@ def test_predicted_joint_loop_matches_cosimulated_small_step(fmu):
     pendulum, lightly damped) and the gravity torques held: the linearized, sampled, delayed
     loop predicts the co-simulated 0.01 rad step to 1 % of the step."""
     q0 = [-1.2, -math.pi / 2 + 1.2]          # link 2 hangs straight down
-    holding = arm_model.holding_torque(arm_model.ArmParameters(**P), q0)
+    holding = gravity(*q0)                      # the notes' G(q): the torques that hold the pose
     start = {"q1_0": q0[0], "q2_0": q0[1], "b2": 0.05, "tau1": holding[0], "tau2": holding[1]}
     plant = analysis.linearize(fmu(ARM), ["tau1"], ["q1"], start_values=start)
     Ts, delay, step = 1e-3, 0.5e-3, 0.01
