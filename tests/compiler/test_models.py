@@ -390,11 +390,11 @@ def cf_sampled_bridge(t, V0=10.0, C4=1e-4, R2=50.0, T=0.05, R1=100.0, R3=300.0, 
     return vB, vC
 
 
-def test_matrix_of_a_discrete_real_is_factored_again_after_eviction(plant, fmu):
+def test_matrix_of_a_discrete_real_keeps_its_factors_by_their_entries(plant, fmu):
     """SampledBridge's matrix reads a discrete Real, so its factors are kept in slots found again by
-    their entries; its 10 values (down and up again) are more than the 8 slots: the values seen
-    again after an eviction are factored afresh, those still kept reused, and both agree with the
-    closed form."""
+    their entries; its 10 values (down and up again) are more than the 8 slots, so slots are
+    reused for other entries: the results agree with the closed form (they do not where a
+    reused slot keeps the factors of its earlier matrix)."""
     source = zipfile.ZipFile(fmu("SampledBridge")).read("sources/model.c").decode()
     assert source.count("sl_lu_cache(") == 1          # the search path, not a slot per mode
     t = np.arange(0.0037, 1.0, 0.0125)                # no sample on an event (k*T)

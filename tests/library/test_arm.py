@@ -12,7 +12,7 @@ angles theta1 of link 1 from the x axis, theta2 of link 2 relative to link 1, gr
 (I1, I2 about the centres of mass; the first printing's lc1^2 inside the m2 term of H11 is
 corrected as in the Lagrangian derivation of ch. 7.2).  Endpoint forces enter as J^T F.
 
-The bad-parameter tests at the end cover every arm plant: TwoLinkArm and the three robots.
+The bad-parameter tests at the end cover every arm plant: TwoLinkArm and the four robots.
 """
 
 import math
@@ -230,7 +230,7 @@ def test_holding_torques_are_gravity_minus_jt_f(fmu, q, force):
 
 
 ARM_PLANTS = [ARM, "ServoLab.Plants.TwoAxisRobot", "ServoLab.Plants.TwoAxisRobotAveraged",
-              "ServoLab.Plants.TwoAxisRobotPWM"]
+              "ServoLab.Plants.TwoAxisRobotPWM", "ServoLab.Plants.CompliantTwoAxisRobot"]
 FMI2_ERROR = 3
 BAD_ARM_PARAMETERS = [("l1", 0.0), ("l2", -0.1), ("m1", -1.0), ("I2", -1e-3), ("lc1", 0.31),
                       ("lc2", -0.01)]

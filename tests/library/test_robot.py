@@ -75,38 +75,72 @@ def test_energy_balance_over_a_move(fmu, b1, b2):
     assert abs(balance) <= 1e-6 * e_in
 
 
-# drive 1's parameters: the defaults, and all five changed (the plant's R1 ... r1 reach the drive)
-DRIVE1_CASES = [dict(DRIVE), dict(R=3.1, L=1.2e-4, Kt=0.021, Im=9e-7, r=40.0)]
+# a drive's parameters: the defaults, and all five changed (the plant's R1 ... r2 reach the drive)
+DRIVE_CASES = [dict(DRIVE), dict(R=3.1, L=1.2e-4, Kt=0.021, Im=9e-7, r=40.0)]
 
 
-@pytest.mark.parametrize("drive1", DRIVE1_CASES, ids=["default", "changed"])
-def test_joint1_with_joint2_locked_matches_voltage_drive(fmu, tube, drive1):
-    """g = 0, joint 2 locked by a very stiff damper: joint 1 is a geared motor driving the
-    arm's inertia about the shoulder (links, drive 2's housing at l1, rotor 2 turning with
-    link 1), the single-joint VoltageDrive with that load inertia and no bearing damping.
-    The load inertia is the lecture notes' H11 (eq. 7.1.12-a as corrected in ch. 7.2) at the
-    locked elbow angle plus what link 1 carries for drive 2: its housing (point mass m_drive2
-    at the elbow, l1 from the shoulder, and its own I_drive2) and rotor 2 (Im2, turning with
-    link 1 while its joint does not move)."""
-    q2 = 0.7
+def locked_load_inertia(joint, q2):
+    """The load inertia of `joint` with the other joint locked at elbow angle q2 (the notes' H11
+    of eq. 7.1.12-a as corrected in ch. 7.2, or H22): for joint 1 also what link 1 carries for
+    drive 2, its housing (point mass m_drive2 at the elbow, l1 from the shoulder, and its own
+    I_drive2) and rotor 2 (Im2, turning with link 1 while its joint does not move); drive 2's
+    housing stands still while joint 1 is locked."""
     m1, m2, l1, lc1, lc2, I1, I2 = (P[k] for k in ("m1", "m2", "l1", "lc1", "lc2", "I1", "I2"))
+    if joint == 2:
+        return m2 * lc2 ** 2 + I2
     H11 = m1 * lc1 ** 2 + I1 + m2 * (l1 ** 2 + lc2 ** 2 + 2 * l1 * lc2 * math.cos(q2)) + I2
-    inertia = H11 + M_D2 * l1 ** 2 + I_D2 + DRIVE["Im"]
+    return H11 + M_D2 * l1 ** 2 + I_D2 + DRIVE["Im"]
+
+
+@pytest.mark.parametrize("joint", [1, 2])
+@pytest.mark.parametrize("drive", DRIVE_CASES, ids=["default", "changed"])
+def test_one_joint_with_the_other_locked_matches_voltage_drive(fmu, tube, joint, drive):
+    """g = 0, the other joint locked by a very stiff damper: the driven joint is a geared motor
+    driving the arm's inertia about its axis (:func:`locked_load_inertia`), the single-joint
+    VoltageDrive with that load inertia, the same drive parameters and no bearing damping."""
+    q0, other = {"q1_0": 0.3, "q2_0": 0.7}, 3 - joint
+    inertia = locked_load_inertia(joint, q0["q2_0"])
     times = np.arange(0, 501) * 1e-3
-    names = ["q1", "w1", "i1"]
-    with Plant.open(fmu(ROBOT), {"g": 0.0, "q2_0": q2, "b2": 1e5, "u1": 12.0,
-                                 **{f"{k}1": v for k, v in drive1.items()}}, tolerance=1e-8) as robot:
+    names = [f"q{joint}", f"w{joint}", f"i{joint}"]
+    start = {"g": 0.0, **q0, f"b{other}": 1e5, f"u{joint}": 12.0,
+             **{f"{k}{joint}": v for k, v in drive.items()}}
+    with Plant.open(fmu(ROBOT), start, tolerance=1e-8) as robot:
         locked = np.vstack([robot.get(names), robot.sample(times[1:], names)])
-        assert abs(robot.get(["q2"])[0] - q2) < 1e-5     # locked: moved by < 1e-5 rad
-    with Plant.open(fmu("ServoLab.Plants.VoltageDrive"), {"Il": inertia, "b": 0.0, "u": 12.0, **drive1},
-                    tolerance=1e-8) as drive:
-        single = np.vstack([drive.get(["phi_l", "w_l", "i"]),
-                            drive.sample(times[1:], ["phi_l", "w_l", "i"])])
+        moved = abs(robot.get([f"q{other}"])[0] - q0[f"q{other}_0"])
+    assert moved < 1e-5                                   # locked: moved by < 1e-5 rad
+    with Plant.open(fmu("ServoLab.Plants.VoltageDrive"), {"Il": inertia, "b": 0.0, "u": 12.0, **drive},
+                    tolerance=1e-8) as single_joint:
+        single = np.vstack([single_joint.get(["phi_l", "w_l", "i"]),
+                            single_joint.sample(times[1:], ["phi_l", "w_l", "i"])])
+    single[:, 0] += q0[f"q{joint}_0"]                   # VoltageDrive starts at phi_l = 0
     for k, name in enumerate(names):
-        res = tube("TwoAxisRobot", f"joint 2 locked: {name}", times, single[:, k], times,
+        res = tube("TwoAxisRobot", f"joint {other} locked: {name}", times, single[:, k], times,
                    locked[:, k], kind="locked/VoltageDrive")
-        print(f"joint 2 locked, load inertia {inertia:.6g} kg.m2: {name} max relative error "
-              f"{res.max_relative_error:.3g}, tube ratio {res.max_tube_ratio:.3g}")
+        print(f"joint {other} locked, load inertia {inertia:.6g} kg.m2: {name} max relative error "
+              f"{res.max_relative_error:.3g}, tube ratio {res.max_tube_ratio:.3g}, other joint moved "
+              f"{moved:.2g} rad")
+
+
+@pytest.mark.parametrize("plant", ["ServoLab.Plants.TwoAxisRobot", "ServoLab.Plants.TwoAxisRobotAveraged",
+                                   "ServoLab.Plants.TwoAxisRobotPWM",
+                                   "ServoLab.Plants.CompliantTwoAxisRobot"])
+def test_every_drive_parameter_reaches_its_drive(fmu, plant):
+    """Each of R, L, Kt, Im, r of each joint, 50 % up, changes that joint's current after 5 ms
+    of a voltage or duty step (a parameter that does not reach its drive leaves it
+    bit-identical)."""
+    commands = ({"duty1": 0.5, "duty2": -0.4} if "Averaged" in plant or "PWM" in plant
+                else {"u1": 6.0, "u2": -5.0})
+
+    def currents(changes):
+        with Plant.open(fmu(plant), {**commands, **changes}) as robot:
+            robot.step_to(5e-3)
+            return robot.get(["i1", "i2"])
+
+    default = currents({})
+    for joint in (1, 2):
+        for name, value in DRIVE.items():
+            changed = currents({f"{name}{joint}": 1.5 * value})
+            assert changed[joint - 1] != default[joint - 1], f"{plant}: {name}{joint} has no effect"
 
 
 def test_encoders_on_the_motor_shafts_count_their_joint(fmu):

@@ -163,6 +163,11 @@ def test_a_file_rewritten_in_place_is_hashed_again(fmu, tmp_path, monkeypatch):
     path.write_bytes(open(fmu(GATE), "rb").read())   # same inode, new contents
     with Plant(path) as rewritten:
         assert rewritten.model_name == GATE
+    before = path.stat()
+    path.write_bytes(b"\0" * before.st_size)          # same inode and size, a later mtime
+    os.utime(path, ns=(before.st_atime_ns, before.st_mtime_ns + 1_000_000_000))
+    with pytest.raises(ConfigurationError, match="drive.fmu"):
+        Plant(path)
 
 
 def test_a_broken_fmu_leaves_nothing_behind(tmp_path):
