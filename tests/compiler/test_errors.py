@@ -18,6 +18,8 @@ CASES = {
     "Unbalanced": ["Unbalanced.mo:1", "unbalanced model", "1 equations, 2 unknowns"],
     "SampleClock": ["SampleClock.mo:6", "sample()", "not supported"],
     "Singular": ["Singular.mo:8", "no equation determines y", "0 = -x"],
+    # rumoca 0.10.2 would leave g.k = 1 (its own default) instead of kk: refused, not built wrong
+    "ConstrainedDefault": ["ConstrainedDefault.mo:10", "final k = kk", "g.k keeps 1", "redeclare Gain g"],
 }
 
 

@@ -883,7 +883,71 @@ def _load_flat_model(path, model):
             raise UnsupportedError(f"equation kind '{kind}' is not supported", loc)
 
     flat.relations = list(tr.relation_symbols.values())
+    _check_constraining_modifiers(sources.texts(), flat)
     return flat
+
+
+_REPLACEABLE = re.compile(r"\breplaceable\s+([\w.]+)\s+(\w+)\s*")
+_FINAL_MODIFIER = re.compile(r"^\s*(?:each\s+)?final\s+(\w+)\s*=\s*(\w+)\s*$", re.S)
+
+
+def _balanced(text, start):
+    """The end of the parenthesized text opening at text[start] == '(' (after its ')')."""
+    depth = 0
+    for k in range(start, len(text)):
+        depth += {"(": 1, ")": -1}.get(text[k], 0)
+        if depth == 0:
+            return k + 1
+    return len(text)
+
+
+def _top_level_parts(text):
+    """`text` split at the commas outside parentheses."""
+    parts, depth, last = [], 0, 0
+    for k, ch in enumerate(text):
+        depth += {"(": 1, ")": -1}.get(ch, 0)
+        if ch == "," and depth == 0:
+            parts.append(text[last:k])
+            last = k + 1
+    return parts + [text[last:]]
+
+
+def _constraining_modifiers(text):
+    """(component, type, parameter, value, offset) of each ``final parameter = name`` in the
+    constraining clause of a replaceable component declared in `text`."""
+    for match in _REPLACEABLE.finditer(text):
+        end = match.end()
+        if text.startswith("(", end):
+            end = _balanced(text, end)
+        clause = re.compile(r"\s*constrainedby\s+[\w.]+\s*\(").match(text, end)
+        if clause is None:
+            continue
+        inner = text[clause.end():_balanced(text, clause.end() - 1) - 1]
+        for part in _top_level_parts(inner):
+            modifier = _FINAL_MODIFIER.match(part)
+            if modifier:
+                yield match.group(2), match.group(1), modifier.group(1), modifier.group(2), match.start()
+
+
+def _check_constraining_modifiers(texts, flat):
+    """rumoca 0.10.2 drops the modifiers of a constraining clause from a replaceable default that
+    is not redeclared (the component keeps its own parameter values: a silent wrong model).  A
+    ``final p = q`` there, q a parameter, must leave the component's p bound to q, not to a
+    number: else refused, naming the declaration."""
+    parameters = {v.name: v for v in flat.variables if v.kind == "parameter"}
+    for path, text in texts:
+        for component, type_name, name, value, offset in _constraining_modifiers(text):
+            for full, v in parameters.items():
+                prefix = full[:-len(f"{component}.{name}")]
+                if (not (full == f"{component}.{name}" or full.endswith(f".{component}.{name}"))
+                        or prefix + value not in parameters or not isinstance(v.binding, sympy.Number)):
+                    continue
+                line = text.count("\n", 0, offset) + 1
+                raise ModelError(f"the constraining clause's modifier final {name} = {value} of the "
+                                 f"replaceable {component} is not applied: rumoca {RUMOCA_VERSION} drops "
+                                 f"it from a default that is not redeclared ({v.name} keeps "
+                                 f"{float(v.binding):g}); redeclare it (redeclare {type_name} {component})",
+                                 SourceLocation(str(path), line, library_path(path)))
 
 
 def _first_provenance(obj):
