@@ -1000,16 +1000,20 @@ fmi2Status fmi2GetDerivatives(fmi2Component comp, fmi2Real derivatives[], size_t
     return fmi2OK;
 }
 
+/* A time event's indicator is the sign of its relation (the master steps to its instant, which
+ * fmi2NewDiscreteStates reports); the others' are the model's. */
 fmi2Status fmi2GetEventIndicators(fmi2Component comp, fmi2Real eventIndicators[], size_t ni)
 {
-    double z[SL_DIM(NZ)] = {0.0};
+    double z[SL_DIM(NZS)] = {0.0};
     size_t i;
+    int j;
     CHECK_ME("fmi2GetEventIndicators", MASK_ME_GET);
     if (check_n(c, "fmi2GetEventIndicators", ni, NZ, eventIndicators)) return fmi2Error;
     if (ni == 0) return fmi2OK;
     if (ensure_evaluated(c, 0)) return fail(c);
-    model_event_indicators(&c->d.m, z);
-    for (i = 0; i < ni; i++) eventIndicators[i] = z[i];
+    for (i = 0; i < ni; i++) eventIndicators[i] = c->d.m.rel[i] ? 1.0 : -1.0;
+    model_state_indicators(&c->d.m, z);
+    for (j = 0; j < NZS; j++) eventIndicators[sl_state_relation[j]] = z[j];
     return fmi2OK;
 }
 

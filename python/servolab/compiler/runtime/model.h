@@ -11,8 +11,9 @@
  * `rel`: relation k is evaluated from the variables only by
  * model_update_relations(), which the runtime calls at initialization and at
  * every event; in between, model_evaluate() reads rel[k] and
- * model_event_indicators() reports the continuous event indicator z[k] (whose
- * sign change signals that relation k would change).
+ * model_state_indicators() reports the continuous event indicator of each
+ * relation that is not a time event (whose sign change signals that the
+ * relation would change; a time event's relation switches at its instant).
  */
 #ifndef SERVOLAB_MODEL_H
 #define SERVOLAB_MODEL_H
@@ -185,15 +186,11 @@ SL_UNIT_LOCAL SL_COLD int model_evaluate_outputs(SLModel *m);
 /* Both: every variable of r from time, states, inputs, parameters and rel[]. */
 SL_UNIT_LOCAL int model_evaluate(SLModel *m);
 
-/* Event indicators from the values computed by the last
- * model_evaluate_derivatives() (or model_evaluate());
- * z[k] belongs to relation k.  For a relation that is currently true the
- * indicator is positive, for one that is false it is negative or zero,
- * and a sign change means the relation would change. */
-SL_UNIT_LOCAL void model_event_indicators(const SLModel *m, double *z);
-
-/* The indicators of the state events alone, as model_event_indicators: z[j] belongs to relation
- * sl_state_relation[j] (the solver's indicators). */
+/* The event indicators of the relations that are not time events, from the values computed
+ * by the last model_evaluate_derivatives() (or model_evaluate()): z[j] belongs to relation
+ * sl_state_relation[j].  For a relation that is currently true the indicator is positive, for
+ * one that is false it is negative or zero, and a sign change means the relation would
+ * change. */
 SL_UNIT_LOCAL void model_state_indicators(const SLModel *m, double *z);
 
 /* One event iteration step: set pre(x) = x for the discrete variables,
