@@ -888,28 +888,23 @@ def _load_flat_model(path, model):
 
 
 _REPLACEABLE = re.compile(r"\breplaceable\s+([\w.]+)\s+(\w+)\s*")
+_CONSTRAINEDBY = re.compile(r"\s*constrainedby\s+[\w.]+\s*(?=\()")
 _FINAL_MODIFIER = re.compile(r"^\s*(?:each\s+)?final\s+(\w+)\s*=\s*(\w+)\s*$", re.S)
 
 
-def _balanced(text, start):
-    """The end of the parenthesized text opening at text[start] == '(' (after its ')')."""
-    depth = 0
+def _parenthesized(text, start):
+    """The parts, split at its top-level commas, of the parenthesized text opening at
+    text[start] == '(', and the index after its ')'."""
+    parts, depth, last = [], 0, start + 1
     for k in range(start, len(text)):
-        depth += {"(": 1, ")": -1}.get(text[k], 0)
-        if depth == 0:
-            return k + 1
-    return len(text)
-
-
-def _top_level_parts(text):
-    """`text` split at the commas outside parentheses."""
-    parts, depth, last = [], 0, 0
-    for k, ch in enumerate(text):
+        ch = text[k]
         depth += {"(": 1, ")": -1}.get(ch, 0)
-        if ch == "," and depth == 0:
+        if depth == 0:
+            return parts + [text[last:k]], k + 1
+        if ch == "," and depth == 1:
             parts.append(text[last:k])
             last = k + 1
-    return parts + [text[last:]]
+    return parts + [text[last:]], len(text)
 
 
 def _constraining_modifiers(text):
@@ -918,12 +913,11 @@ def _constraining_modifiers(text):
     for match in _REPLACEABLE.finditer(text):
         end = match.end()
         if text.startswith("(", end):
-            end = _balanced(text, end)
-        clause = re.compile(r"\s*constrainedby\s+[\w.]+\s*\(").match(text, end)
+            end = _parenthesized(text, end)[1]
+        clause = _CONSTRAINEDBY.match(text, end)
         if clause is None:
             continue
-        inner = text[clause.end():_balanced(text, clause.end() - 1) - 1]
-        for part in _top_level_parts(inner):
+        for part in _parenthesized(text, clause.end())[0]:
             modifier = _FINAL_MODIFIER.match(part)
             if modifier:
                 yield match.group(2), match.group(1), modifier.group(1), modifier.group(2), match.start()
