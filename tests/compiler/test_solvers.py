@@ -47,6 +47,56 @@ def test_exponential_solver_is_exact_over_long_stiff_steps(tmp_path):
                                    rtol=1e-11, atol=1e-13)
 
 
+def switched_rlc(times, R=200.0, L=1e-2, C=1e-5, V0=10.0, e_max=0.02):
+    """SwitchedRLC piecewise exact: per interval expm of the augmented matrix of x' = A x + b, the
+    relay's switchings at the roots of e = e_max (brentq after a 0.1 ms scan); x at `times`."""
+    from scipy.linalg import expm
+    from scipy.optimize import brentq
+
+    def flow(on, x0, t):
+        M = np.zeros((4, 4))
+        M[:3, :3] = [[-R / L, -1 / L, 0], [1 / C, 0, 0], [0, 1, 0]]
+        M[0, 3] = (V0 if on else -V0) / L
+        return (expm(M * t) @ np.append(x0, 1.0))[:3]
+
+    def relay(s, on, x0):
+        return flow(on, x0, s)[2] - e_max
+
+    out, x, t, on = [], np.zeros(3), 0.0, True
+    for target in times:
+        while True:
+            scan = np.linspace(0.0, target - t, int((target - t) / 1e-4) + 2)[1:]
+            k = next((j for j, s in enumerate(scan) if (flow(on, x, s)[2] > e_max) == on), None)
+            if k is None:
+                break
+            root = brentq(relay, scan[k - 1] if k else 0.0, scan[k], args=(on, x), xtol=1e-18, rtol=1e-15)
+            x, t, on = flow(on, x, root), t + root, not on
+        x, t = flow(on, x, target - t), target
+        out.append(x)
+    return np.array(out)
+
+
+@pytest.mark.parametrize("R,spectral", [(200.0, True), (50.0, False), (2 * math.sqrt(1e3), False)],
+                         ids=["real eigenvalues", "complex pair", "double eigenvalue"])
+def test_exponential_solver_is_exact_with_or_without_the_eigen_decomposition(tmp_path, R, spectral):
+    """An affine, time-invariant mode with real, well-separated eigenvalues steps by its
+    eigen-decomposition, the others by the phi matrices; either way the states (and the relay's
+    events on them, 12 to 18 in 20 ms) follow the piecewise exact solution, at any tolerance."""
+    fmu = servolab.build_fmu(MODELS / "SwitchedRLC.mo", "SwitchedRLC", tmp_path)
+    messages = []
+    for rtol in (1e-2, 1e-8):
+        messages.clear()
+        result = simulate_fmu(str(fmu), fmi_type="CoSimulation", stop_time=0.02, output_interval=1e-3,
+                              relative_tolerance=rtol, start_values={"R": R}, output=["i", "v", "e"],
+                              debug_logging=True, logger=lambda *args: messages.append(args[-1].decode()))
+        ref = switched_rlc(result["time"][1:], R=R)
+        got = np.column_stack([result["i"], result["v"], result["e"]])[1:]
+        assert np.max(np.abs(got - ref) / np.max(np.abs(ref), axis=0)) < 1e-9
+        statistics = next(m for m in messages if "solver statistics" in m)
+        steps = int(statistics.split(" spectral steps")[0].rsplit(" ", 1)[1])
+        assert (steps > 0) == spectral, statistics
+
+
 def exponential_nonlinear(t, k=1e4):
     """ExponentialNonlinear integrated by scipy (Radau, rtol 1e-12)."""
     from scipy.integrate import solve_ivp

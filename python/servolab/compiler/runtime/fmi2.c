@@ -585,8 +585,8 @@ fmi2Status fmi2Terminate(fmi2Component comp)
         const SLSolver *s = &c->d.solver;
         log_msg(c, fmi2OK, LOG_ALL, "solver statistics at t=%.17g: %ld steps, %ld rejected, "
                 "%ld evaluations, %ld state events, %ld time events, %ld Jacobians, %ld reused "
-                "(mode cache)", c->d.m.time, s->n_steps, s->n_rejected, s->n_evals,
-                s->n_state_events, s->n_time_events, s->n_jacobians, s->n_mode_hits);
+                "(mode cache), %ld spectral steps", c->d.m.time, s->n_steps, s->n_rejected, s->n_evals,
+                s->n_state_events, s->n_time_events, s->n_jacobians, s->n_mode_hits, s->n_spectral);
     }
     c->d.state = ST_TERMINATED;
     return fmi2OK;

@@ -172,6 +172,7 @@ void sl_solver_init(SLSolver *s, double rtol)
     s->h = 0.0;
     s->last_event_time = -DBL_MAX;
     s->method = SL_SOLVER_METHOD;
+    s->spec_mode = -1;
 }
 
 /* Initial step size (Hairer, Norsett, Wanner, Solving ODE I, II.4), limited
@@ -672,11 +673,241 @@ static int exp_phi_solution(SLSolver *s, double tau, double *x)
 }
 #endif
 
+#if SL_SPECTRAL
+/* ---- spectral propagation of an affine mode ----------------------------------------------
+ *
+ * Where a mode's J has real eigenvalues lambda_j and a well-conditioned matrix V of
+ * eigenvectors, the step's y' = J y + f0, y(0) = 0 (affine and time-invariant: no u2, u3) is
+ *   y(tau) = V (g .* E(tau)),  g = V^-1 f0,  E_j = expm1(lambda_j tau) / lambda_j  (tau if 0),
+ * and an indicator z0 + dz/dx y(tau) is a sum of NX exponentials: the step, its dense output
+ * and each Newton step of event location cost NX exponentials and a product instead of a
+ * series whose length grows with |J h|.  The decomposition is computed once per mode (shifted
+ * QR for the eigenvalues, inverse iteration for the vectors) and kept with the mode's Jacobian;
+ * a mode with complex or clustered eigenvalues, or whose decomposition does not hold to
+ * rounding, keeps the series. */
+
+/* The eigenvalues of A (NX x NX row-major, overwritten) by the QR algorithm with Wilkinson
+ * shifts (Householder reflections), deflating at the bottom row; nonzero if they are not all
+ * real (a complex pair never deflates). */
+static int real_eigenvalues(double *A, double norm, double *lam)
+{
+    double v[NX][NX], vv[NX];
+    int hi = NX - 1, iter = 0, i, j, k, c;
+    while (hi > 0) {
+        double off = 0.0, mu, b, cc, d, half, root;
+        for (j = 0; j < hi; j++) off = fmax(off, fabs(A[hi * NX + j]));
+        if (off <= DBL_EPSILON * norm) { lam[hi] = A[hi * NX + hi]; hi--; iter = 0; continue; }
+        if (++iter > 100) return 1;
+        /* the eigenvalue of the trailing 2 x 2 block nearer its last entry */
+        b = A[(hi - 1) * NX + hi];
+        cc = A[hi * NX + hi - 1];
+        d = A[hi * NX + hi];
+        half = 0.5 * (A[(hi - 1) * NX + hi - 1] - d);
+        root = half * half + b * cc;
+        mu = d;
+        if (root >= 0.0 && half + copysign(sqrt(root), half) != 0.0)
+            mu = d - b * cc / (half + copysign(sqrt(root), half));
+        if (iter % 16 == 15) mu = d + off;   /* an exceptional shift out of a cycle */
+        /* A - mu I = Q R, Q = H_0 ... H_(hi-1) by reflections v[k]; then A = R Q + mu I */
+        for (i = 0; i <= hi; i++) A[i * NX + i] -= mu;
+        for (k = 0; k < hi; k++) {
+            double alpha = 0.0;
+            for (i = k; i <= hi; i++) alpha += A[i * NX + k] * A[i * NX + k];
+            alpha = -copysign(sqrt(alpha), A[k * NX + k]);
+            for (i = k; i <= hi; i++) v[k][i] = A[i * NX + k];
+            v[k][k] -= alpha;
+            vv[k] = 0.0;
+            for (i = k; i <= hi; i++) vv[k] += v[k][i] * v[k][i];
+            if (vv[k] == 0.0) continue;
+            for (c = k; c <= hi; c++) {
+                double dot = 0.0;
+                for (i = k; i <= hi; i++) dot += v[k][i] * A[i * NX + c];
+                dot *= 2.0 / vv[k];
+                for (i = k; i <= hi; i++) A[i * NX + c] -= dot * v[k][i];
+            }
+        }
+        for (k = 0; k < hi; k++) {
+            if (vv[k] == 0.0) continue;
+            for (i = 0; i <= hi; i++) {
+                double dot = 0.0;
+                for (c = k; c <= hi; c++) dot += A[i * NX + c] * v[k][c];
+                dot *= 2.0 / vv[k];
+                for (c = k; c <= hi; c++) A[i * NX + c] -= dot * v[k][c];
+            }
+        }
+        for (i = 0; i <= hi; i++) A[i * NX + i] += mu;
+    }
+    lam[0] = A[0];
+    return 0;
+}
+
+/* v := the eigenvector of J for lambda (|v| = 1, infinity norm): two steps of inverse
+ * iteration from (1, ..., 1) with J - lambda I, whose near-zero pivots are eps |J|. */
+static void eigenvector(const double *J, double lambda, double norm, double *v)
+{
+    double B[NX * NX], t;
+    int piv[NX], i, j, k, round;
+    for (i = 0; i < NX * NX; i++) B[i] = J[i];
+    for (i = 0; i < NX; i++) { B[i * NX + i] -= lambda; v[i] = 1.0; }
+    for (k = 0; k < NX; k++) {   /* B = P L U, partial pivoting */
+        int p = k;
+        for (i = k + 1; i < NX; i++)
+            if (fabs(B[i * NX + k]) > fabs(B[p * NX + k])) p = i;
+        piv[k] = p;
+        for (j = 0; j < NX; j++) { t = B[k * NX + j]; B[k * NX + j] = B[p * NX + j]; B[p * NX + j] = t; }
+        if (fabs(B[k * NX + k]) < DBL_EPSILON * norm) B[k * NX + k] = copysign(DBL_EPSILON * norm, B[k * NX + k]);
+        for (i = k + 1; i < NX; i++) {
+            B[i * NX + k] /= B[k * NX + k];
+            for (j = k + 1; j < NX; j++) B[i * NX + j] -= B[i * NX + k] * B[k * NX + j];
+        }
+    }
+    for (round = 0; round < 2; round++) {
+        double big = 0.0;
+        for (k = 0; k < NX; k++) {
+            t = v[piv[k]]; v[piv[k]] = v[k]; v[k] = t;
+            for (i = k + 1; i < NX; i++) v[i] -= B[i * NX + k] * v[k];
+        }
+        for (i = NX - 1; i >= 0; i--) {
+            for (j = i + 1; j < NX; j++) v[i] -= B[i * NX + j] * v[j];
+            v[i] /= B[i * NX + i];
+        }
+        for (i = 0; i < NX; i++) big = fmax(big, fabs(v[i]));
+        for (i = 0; i < NX; i++) v[i] /= big;
+    }
+}
+
+/* B = D^-1 J D with D = diag(d) powers of two that bring each state's row and column of B to
+ * comparable norms (Parlett & Reinsch, as LAPACK's dgebal): exact, and the eigenvectors of B
+ * better conditioned where the states' units differ by orders of magnitude. */
+static void balance(const double *J, double *B, double *d)
+{
+    int i, j, done = 0;
+    memcpy(B, J, sizeof(double) * NX * NX);
+    for (i = 0; i < NX; i++) d[i] = 1.0;
+    while (!done) {
+        done = 1;
+        for (i = 0; i < NX; i++) {
+            double c = 0.0, r = 0.0, f = 1.0, sum;
+            for (j = 0; j < NX; j++)
+                if (j != i) { c += fabs(B[j * NX + i]); r += fabs(B[i * NX + j]); }
+            if (c == 0.0 || r == 0.0) continue;
+            sum = c + r;
+            while (c < 0.5 * r) { f *= 2.0; c *= 4.0; }
+            while (c > 2.0 * r) { f *= 0.5; c *= 0.25; }
+            if ((c + r) / f >= 0.95 * sum) continue;
+            done = 0;
+            d[i] *= f;
+            for (j = 0; j < NX; j++) { B[i * NX + j] /= f; B[j * NX + i] *= f; }
+        }
+    }
+}
+
+/* e->lam, vec, vinv, zvec of the mode's J (e->jac, e->zjac, e->norm) from the decomposition
+ * B = W diag(lam) W^-1 of the balanced B = D^-1 J D: vec = D W, vinv = W^-1 D^-1.
+ * e->spectral = 0 where it does not hold to rounding: eigenvalues not all real, an eigenpair
+ * with a residual above 64 eps |B|, or |W| |W^-1| above SL_SPECTRAL_COND. */
+static void spectral_decompose(SLModeEntry *e)
+{
+    double B[NX * NX], A[NX * NX], d[NX], v[NX], W[NX * NX], lu[NX * NX];
+    double norm = 0.0, wnorm = 0.0, inorm = 0.0;
+    int piv[NX], i, j, k;
+    e->spectral = 0;
+    if (!(e->norm > 0.0 && e->norm <= DBL_MAX)) return;
+    balance(e->jac, B, d);
+    for (i = 0; i < NX; i++) {
+        double row = 0.0;
+        for (j = 0; j < NX; j++) row += fabs(B[i * NX + j]);
+        norm = fmax(norm, row);
+    }
+    memcpy(A, B, sizeof A);
+    if (real_eigenvalues(A, norm, e->lam)) return;
+    for (j = 0; j < NX; j++) {
+        double res = 0.0;
+        /* within its rounding of zero an eigenvalue is zero (an integrator's): E_j = tau */
+        if (fabs(e->lam[j]) <= 4.0 * NX * DBL_EPSILON * norm) e->lam[j] = 0.0;
+        eigenvector(B, e->lam[j], norm, v);
+        for (i = 0; i < NX; i++) {
+            double r = -e->lam[j] * v[i];
+            for (k = 0; k < NX; k++) r += B[i * NX + k] * v[k];
+            res = fmax(res, fabs(r));
+            W[i * NX + j] = v[i];
+        }
+        if (!(res <= 64.0 * DBL_EPSILON * norm)) return;
+    }
+    memcpy(lu, W, sizeof lu);
+    if (sl_lu_factor(NX, lu, piv)) return;
+    for (j = 0; j < NX; j++) {
+        for (i = 0; i < NX; i++) v[i] = (i == j) ? 1.0 : 0.0;
+        sl_lu_solve(NX, lu, piv, v);
+        for (i = 0; i < NX; i++) e->vinv[i * NX + j] = v[i] / d[j];
+    }
+    for (i = 0; i < NX; i++) {
+        double rw = 0.0, ri = 0.0;
+        for (j = 0; j < NX; j++) {
+            rw += fabs(W[i * NX + j]);
+            ri += fabs(e->vinv[i * NX + j] * d[j]);
+            e->vec[i * NX + j] = d[i] * W[i * NX + j];
+        }
+        wnorm = fmax(wnorm, rw);
+        inorm = fmax(inorm, ri);
+    }
+    if (!(wnorm * inorm <= SL_SPECTRAL_COND)) return;
+    for (i = 0; i < NZS; i++)
+        for (j = 0; j < NX; j++) {
+            double acc = 0.0;
+            for (k = 0; k < NX; k++) acc += e->zjac[i * NX + k] * e->vec[k * NX + j];
+            e->zvec[i * NX + j] = acc;
+        }
+    e->spectral = 1;
+}
+
+/* x0 + y(tau) of the step's spectral solution (spec_g holds g_j / lambda_j, or g_j for a zero
+ * eigenvalue). */
+static void spectral_solution(const SLSolver *s, double tau, double *x)
+{
+    const SLModeEntry *e = &s->modes[s->spec_mode];
+    double E[NX];
+    int i, j;
+    for (j = 0; j < NX; j++)
+        E[j] = s->spec_g[j] * ((e->lam[j] != 0.0) ? expm1(e->lam[j] * tau) : tau);
+    for (i = 0; i < NX; i++) {
+        double acc = s->x0[i];
+        for (j = 0; j < NX; j++) acc += e->vec[i * NX + j] * E[j];
+        x[i] = acc;
+    }
+}
+
+/* The step from x0 by the decomposition of the current mode into x; nonzero where the mode
+ * has none or an exponential would overflow. */
+static int spectral_propagate(SLSolver *s, double h, double *x)
+{
+    const SLModeEntry *e;
+    int i, j;
+    s->spectral = 0;
+    if (s->spec_mode < 0) return 1;
+    e = &s->modes[s->spec_mode];
+    for (j = 0; j < NX; j++)
+        if (!(e->lam[j] * h <= 700.0)) return 1;
+    for (i = 0; i < NX; i++) {
+        double g = 0.0;
+        for (j = 0; j < NX; j++) g += e->vinv[i * NX + j] * s->k[0][j];
+        s->spec_g[i] = (e->lam[i] != 0.0) ? g / e->lam[i] : g;
+    }
+    s->spectral = 1;
+    s->n_spectral++;
+    spectral_solution(s, h, x);
+    return 0;
+}
+#endif
+
 /* y(h) for the current f0, u2, u3: the series where it converges, else the phi matrices
  * (small models) or the augmented matrix exponential. */
 static int exp_propagate(SLSolver *s, double h, double *x)
 {
     s->npoly = 0;
+#if SL_SPECTRAL
+    if (spectral_propagate(s, h, x) == 0) return 0;
+#endif
     if (s->jnorm * h <= SL_TAYLOR_NORM) exp_series(s, h);
     if (s->npoly > 0) { exp_poly_eval(s, h, x); return 0; }
 #if SL_PHI_N > 0
@@ -788,6 +1019,9 @@ static int exp_jacobian(SLSolver *s, SLModel *m, double t)
         }
         e->used = ++s->mode_clock;
         entry_load(s, e);
+#if SL_SPECTRAL
+        s->spec_mode = e->spectral ? (int)(e - s->modes) : -1;
+#endif
         return 0;
     }
     if (fd_jacobian(s, m, t, rel_dx, dt)) return -1;
@@ -798,6 +1032,10 @@ static int exp_jacobian(SLSolver *s, SLModel *m, double t)
         memcpy(e->key, key, sizeof e->key);
     }
     entry_store(s, e);
+#if SL_SPECTRAL
+    spectral_decompose(e);
+    s->spec_mode = e->spectral ? (int)(e - s->modes) : -1;
+#endif
     if (!SL_JACOBIAN_CONSTANT) {
         entry_store(s, &s->shared);
     }
@@ -813,6 +1051,9 @@ static int exp_jacobian(SLSolver *s, SLModel *m, double t)
 /* x0 + y(tau) of the last propagation, tau in [0, h]. */
 static int exp_solution(SLSolver *s, double tau, double *x)
 {
+#if SL_SPECTRAL
+    if (s->spectral) { spectral_solution(s, tau, x); return 0; }
+#endif
     if (s->npoly > 0) { exp_poly_eval(s, tau, x); return 0; }
 #if SL_PHI_N > 0
     if (exp_phi_solution(s, tau, x) == 0) return 0;
@@ -960,21 +1201,57 @@ static double poly_value(const double *a, int n, double tau, double *slope)
     return p;
 }
 
+/* An indicator along the step: the polynomial a[0..n] in tau or, spectral (e not NULL),
+ * a[0] + a[1] tau + sum_j w_j E_j(tau). */
+typedef struct SLPath {
+    int n;
+    double a[SL_TAYLOR_TERMS + 1];
+#if SL_SPECTRAL
+    const SLModeEntry *e;
+    double w[NX], slope0;   /* the path's weights of expm1(lambda_j tau); slope at 0 */
+#endif
+} SLPath;
+
+/* The path's value at tau and its slope. */
+static double path_value(const SLPath *p, double tau, double *slope)
+{
+#if SL_SPECTRAL
+    if (p->e) {   /* a[0] + a[1] tau + sum_j w_j expm1(lambda_j tau) */
+        double v = p->a[0] + p->a[1] * tau, d = p->slope0;
+        int j;
+        for (j = 0; j < NX; j++)
+            if (p->e->lam[j] != 0.0) {
+                double em = expm1(p->e->lam[j] * tau);
+                v += p->w[j] * em;
+                d += p->w[j] * p->e->lam[j] * em;
+            }
+        *slope = d;
+        return v;
+    }
+#endif
+    return poly_value(p->a, p->n, tau, slope);
+}
+
 /* Smallest tau in (0, h] (to rounding of t0 + tau) at which (p(tau) > 0) differs from
  * positive_at_0: Newton on a bracket, nudged across the root once converged so that the
- * bracket closes from both sides; -1 if p(h) does not differ. */
-static double poly_root(const double *a, int n, int positive_at_0, double t0, double h)
+ * bracket closes from both sides; -1 if p(h) does not differ.  h_is_root: h is another
+ * indicator's root, tested first as this one's (indicators crossing together). */
+static double path_root(const SLPath *path, int positive_at_0, double t0, double h, int h_is_root)
 {
     double lo = 0.0, hi = h, tau, slope, p;
     double tol = 2.0 * DBL_EPSILON * fmax(fabs(t0), fabs(t0 + h));
     int iter;
-    p = poly_value(a, n, h, &slope);
+    p = path_value(path, h, &slope);
     if ((p > 0.0) == positive_at_0) return -1.0;
-    tau = h * a[0] / (a[0] - p);   /* secant on the bracket */
+    if (h_is_root && h > tol) {
+        double before = path_value(path, h - tol, &slope);
+        if ((before > 0.0) == positive_at_0) return h;
+    }
+    tau = h * path->a[0] / (path->a[0] - p);   /* secant on the bracket */
     for (iter = 0; iter < 100; iter++) {
         double next;
         if (!(tau > lo && tau < hi)) tau = 0.5 * (lo + hi);
-        p = poly_value(a, n, tau, &slope);
+        p = path_value(path, tau, &slope);
         if ((p > 0.0) == positive_at_0) lo = tau; else hi = tau;
         if (hi - lo <= tol) break;
         next = (slope != 0.0) ? tau - p / slope : 0.5 * (lo + hi);
@@ -982,6 +1259,39 @@ static double poly_root(const double *a, int n, int positive_at_0, double t0, do
         tau = next;
     }
     return hi;
+}
+
+/* Indicator k along the step into path. */
+static void indicator_path(const SLSolver *s, int k, SLPath *path)
+{
+    int i, j;
+    path->a[0] = s->z0[k];
+#if SL_SPECTRAL
+    path->e = NULL;
+    if (s->spectral) {
+        /* z0 + zdt tau + sum_j w_j E_j(tau), w_j = (dz/dx V)_kj g_j: the zero eigenvalues'
+         * terms are linear, the others' w_j expm1(lambda_j tau) (spec_g holds g_j / lambda_j)
+         * with slope w_j lambda_j (1 + expm1) */
+        const SLModeEntry *e = &s->modes[s->spec_mode];
+        path->e = e;
+        path->n = 1;
+        path->a[1] = s->zdt[k];
+        path->slope0 = 0.0;
+        for (j = 0; j < NX; j++) {
+            path->w[j] = e->zvec[k * NX + j] * s->spec_g[j];
+            if (e->lam[j] == 0.0) path->a[1] += path->w[j];
+            else path->slope0 += path->w[j] * e->lam[j];
+        }
+        path->slope0 += path->a[1];
+        return;
+    }
+#endif
+    path->n = s->npoly;
+    for (j = 1; j <= s->npoly; j++) {
+        double v = (j == 1) ? s->zdt[k] : 0.0;
+        for (i = 0; i < NX; i++) v += s->zjac[k * NX + i] * s->poly[j - 1][i];
+        path->a[j] = v;
+    }
 }
 
 /* Whether every indicator crossed at the model point (indicators zt, derivatives f) has its
@@ -1002,47 +1312,44 @@ static int roots_just_before(const SLSolver *s, const SLModel *m, const double *
 }
 
 /* Event location on the series: each crossed indicator along the step is the polynomial
- * z0 + dz/dt tau + dz/dx y(tau) (exact for an affine model), its root is found by Newton,
- * and the model is evaluated at the first time at or after the earliest root where it shows
- * the crossing.  Not affine: the polynomial is made to meet the model's indicator at the
+ * z0 + dz/dt tau + dz/dx y(tau) (exact for an affine model; a sum of exponentials on a
+ * spectral step), its root is found by Newton, and the model is evaluated at the first time
+ * at or after the earliest root where it shows the crossing (affine: aimed a few ulps past
+ * it, where the model's rounding mostly agrees).  Not affine: the polynomial is made to meet the model's indicator at the
  * step end, a root the model does not confirm is corrected by Newton steps on the model's
  * value, and the bracket's left end, SL_EVENT_TOL / 2 earlier, must not show the crossing.
  * Returns 0 with the model evaluated at *tev (states in xt), 1 where this does not apply (the
  * caller brackets with model evaluations), -1 on failure. */
 static int exp_locate(SLSolver *s, SLModel *m, double t0, double h, double t1, double *tev)
 {
-    double a[SL_TAYLOR_TERMS + 1], first[SL_TAYLOR_TERMS + 1], best = h, gap, half, clear = t0;
+    SLPath path, first;
+    double best = h, gap, half, clear = t0;
     double f[SL_DIM(NX)];
-    int i, j, k, kfirst = -1, tries;
-    if (s->npoly == 0 || !s->jac_valid) return 1;
+    int k, kfirst = -1, tries;
+    if ((s->npoly == 0 && !s->spectral) || !s->jac_valid) return 1;
     for (k = 0; k < NZS; k++) {
         int p0 = s->z0[k] > 0.0, p1 = s->z1[k] > 0.0;
         double root, slope;
         if (p0 == p1 || p1 == (m->rel[sl_state_relation[k]] != 0)) continue;
-        a[0] = s->z0[k];
-        for (j = 1; j <= s->npoly; j++) {
-            double v = (j == 1) ? s->zdt[k] : 0.0;
-            for (i = 0; i < NX; i++) v += s->zjac[k * NX + i] * s->poly[j - 1][i];
-            a[j] = v;
-        }
+        indicator_path(s, k, &path);
         /* not affine: dz/dx is a difference quotient (perhaps a few steps old); the mismatch
          * at the step end spread linearly */
-        if (!SL_JACOBIAN_CONSTANT) a[1] += (s->z1[k] - poly_value(a, s->npoly, h, &slope)) / h;
-        root = poly_root(a, s->npoly, p0, t0, best);
+        if (!SL_JACOBIAN_CONSTANT) path.a[1] += (s->z1[k] - path_value(&path, h, &slope)) / h;
+        root = path_root(&path, p0, t0, best, kfirst >= 0);
         if (root < 0.0) {
             if (best == h) return 1;   /* the series does not see this crossing */
             continue;                  /* it crosses after an earlier root */
         }
         best = root;
         kfirst = k;
-        if (!SL_JACOBIAN_CONSTANT) memcpy(first, a, sizeof(double) * (size_t)(s->npoly + 1));
+        if (!SL_JACOBIAN_CONSTANT) first = path;
     }
     if (kfirst < 0) return 1;
     /* not affine: the bracket's half width; the model's root lies on either side of the
      * series' one, so the event is aimed half of the Newton test's window (below) after that,
      * where the first evaluation mostly shows the crossing */
     half = fmax(0.5 * SL_EVENT_TOL, 8.0 * DBL_EPSILON * fabs(t1));
-    gap = SL_JACOBIAN_CONSTANT ? 0.0 : 0.125 * half;
+    gap = SL_JACOBIAN_CONSTANT ? 4.0 * DBL_EPSILON * fabs(t0 + best) : 0.125 * half;
     for (tries = 0; tries < 6; tries++) {
         double te = t0 + best + gap, step = 0.0, slope = 0.0;
         if (te >= t1) te = t1;
@@ -1050,7 +1357,7 @@ static int exp_locate(SLSolver *s, SLModel *m, double t0, double h, double t1, d
         if (te == t1) copy_x(s->xt, s->x1);
         if (eval_at(s, m, te, s->xt, f)) return -1;
         model_state_indicators(m, s->zt);
-        if (!SL_JACOBIAN_CONSTANT) poly_value(first, s->npoly, te - t0, &slope);
+        if (!SL_JACOBIAN_CONSTANT) path_value(&first, te - t0, &slope);
         if (crossed(m, s->z0, s->zt)) {
             /* not affine: a Newton step from the model's values at te must place the root of
              * every crossed indicator less than a quarter of the bracket's half width before te
@@ -1106,13 +1413,17 @@ static const SLMethod sl_methods[SL_NUM_METHODS] = {
  * On entry z0 = indicators at t0 (reference), z1 = at t1 (crossed).
  * Bracket [a, b]: no crossing at a, crossing at b.  Safeguarded secant on
  * the earliest crossing indicator, with bisection whenever the same end is
- * kept twice in a row (Illinois-type safeguard).  Returns *tev = b. */
+ * kept twice in a row (Illinois-type safeguard).  Returns *tev = b.  The
+ * bracket closes to SL_EVENT_TOL, or to the rounding of t where the
+ * indicators along the step are exact (affine model, exponential method):
+ * the event is then at its root. */
 static int locate_event(SLSolver *s, SLModel *m, const SLMethod *meth, double t0, double h,
                         double t1, double *tev)
 {
     double a = t0, b = t1;
     double za[SL_DIM(NZS)], zb[SL_DIM(NZS)];
-    double tol = fmax(SL_EVENT_TOL, 8.0 * DBL_EPSILON * fmax(fabs(t0), fabs(t1)));
+    const int exact = SL_JACOBIAN_CONSTANT && s->method == SL_METHOD_EXPONENTIAL && s->jac_valid;
+    double tol = fmax(exact ? 0.0 : SL_EVENT_TOL, 8.0 * DBL_EPSILON * fmax(fabs(t0), fabs(t1)));
     int kept_a = 0, kept_b = 0, iter;
 
     copy_z(za, s->z0);
@@ -1139,7 +1450,7 @@ static int locate_event(SLSolver *s, SLModel *m, const SLMethod *meth, double t0
         if (tc > b - 0.45 * tol) tc = b - 0.45 * tol;
         if (!(tc > a && tc < b)) tc = a + 0.5 * w; /* NaN or degenerate */
         meth->dense(s, (tc - t0) / h, s->xt);
-        if (SL_JACOBIAN_CONSTANT && s->method == SL_METHOD_EXPONENTIAL && s->jac_valid) {
+        if (exact) {
             affine_indicators(s, tc - t0, s->xt, s->zt);   /* exact: no evaluation needed */
         } else {
             if (eval_at(s, m, tc, s->xt, NULL)) return -1;

@@ -136,6 +136,21 @@
 #ifndef SL_PHI_N
 #define SL_PHI_N 0
 #endif
+/* Affine, time-invariant models with a mode cache, up to SL_SPECTRAL_N states: each mode's
+ * J = V diag(lambda) V^-1 where its eigenvalues are real and V is well conditioned
+ * (solver.c, spectral_decompose); a step is then NX exponentials and two products. */
+#ifndef SL_SPECTRAL_N
+#define SL_SPECTRAL_N 8
+#endif
+#ifndef SL_SPECTRAL_COND       /* largest |V| |V^-1| (infinity norms) taken */
+#define SL_SPECTRAL_COND 1e4
+#endif
+#if SL_SOLVER_METHOD == SL_METHOD_EXPONENTIAL && SL_JACOBIAN_CONSTANT && SL_TIME_INVARIANT && \
+    SL_MODE_SLOTS > 0 && NX > 0 && NX <= SL_SPECTRAL_N
+#define SL_SPECTRAL 1
+#else
+#define SL_SPECTRAL 0
+#endif
 
 #ifndef SL_ATOL_SCALE
 #define SL_ATOL_SCALE 1e-2
@@ -171,6 +186,11 @@ typedef struct SLModeEntry {
     unsigned long version;        /* the solver's jac_version of this Jacobian */
     unsigned long shared_version; /* version of the shared rows it holds (not affine models) */
     unsigned long used;           /* 0: empty; else the solver's mode_clock at the last use */
+#if SL_SPECTRAL
+    int spectral;                 /* J = vec diag(lam) vinv holds (else the series) */
+    double lam[NX], vec[NX * NX], vinv[NX * NX];
+    double zvec[SL_DIM(NZS) * NX];   /* dz/dx vec: the indicators in the eigenbasis */
+#endif
 } SLModeEntry;
 
 /* Plain data only (no pointers): fmi2GetFMUstate copies it by value. */
@@ -185,6 +205,7 @@ typedef struct SLSolver {
     double last_event_time;
     long same_time_events;
     long n_jacobians, n_lu;         /* Rosenbrock only */
+    long n_spectral;                /* exponential steps by a mode's eigen-decomposition */
     /* work arrays */
     double x0[SL_DIM(NX)], x1[SL_DIM(NX)], xt[SL_DIM(NX)];
     double f1[SL_DIM(NX)];        /* f(t1, x1) at the end of a step (FSAL) */
@@ -206,6 +227,9 @@ typedef struct SLSolver {
      * the interpolated remainder (u2 tau + u3 tau^2), |J|, the cache of modes and the
      * matrix work arrays */
     int npoly, jac_refresh;
+    int spectral;                 /* the step is the eigen-decomposition of mode spec_mode */
+    int spec_mode;
+    double spec_g[SL_DIM(NX)];    /* V^-1 f0 of the step */
     double poly[SL_TAYLOR_TERMS][SL_DIM(NX)];
     double hstep, tstep, jnorm;
     double u2[SL_DIM(NX)], u3[SL_DIM(NX)];
