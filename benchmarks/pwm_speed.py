@@ -11,7 +11,10 @@ turn-on/off a state event), 1 s simulated unless ``--stop`` says otherwise:
 4. the compiled exact reference of the same circuit (``pwm_reference.py``: numba, closed-form
    2x2 exponentials per switching interval, Newton roots; the optional ``bench`` extra) and the
    FMU/reference time ratio;
-5. AveragedDrive under the same 1 kHz loop (target >= 100x).
+5. AveragedDrive under the same 1 kHz loop (target >= 100x);
+6. for comparison, PWMDrive under the loop with ``Vknee = 0.7`` V (a silicon body diode, GateDrive's
+   default): the diode across a conducting switch never conducts, so the two diode events per
+   period of the default ``Vknee = 0`` are gone -- what those events cost.
 
 rumoca's own ``simulate`` is not compared: rumoca 0.10.2 does not resolve this model's
 switching (it ran a fraction of the PWM periods), so it is no anchor (README).
@@ -101,13 +104,16 @@ def main(argv=None):
     t_bare, y_bare = median_of(rep, lambda: bare_loop(pwm, stop))
     t_avg, res_avg = median_of(rep, lambda: servolab.cosimulate(avg, speed_loop(), stop_time=stop,
                                                                 output_interval=1e-3))
+    t_knee, _ = median_of(rep, lambda: servolab.cosimulate(pwm, speed_loop(), stop_time=stop,
+                                                           start_values={"Vknee": 0.7}, output_interval=1e-3))
     t_me, me = median_of(1, lambda: me_cvode(pwm, args.me_stop))
     reference = load_reference()
     rows = [("PWMDrive + 1 kHz Python PI loop (cosimulate)", t_loop, stop, ">= 30x (aim 60x)"),
             ("PWMDrive bare Plant loop, 1 ms doSteps, m = 0.5", t_bare, stop, ""),
             ("fmpy ME + CVode on the same FMU, m = 0.5", t_me if me is not None else float("nan"),
              args.me_stop, ""),
-            ("AveragedDrive + 1 kHz Python PI loop", t_avg, stop, ">= 100x")]
+            ("AveragedDrive + 1 kHz Python PI loop", t_avg, stop, ">= 100x"),
+            ("PWMDrive + PI loop, Vknee = 0.7 V (no diode events)", t_knee, stop, "")]
     if reference is not None:
         reference.simulate(1e-3, 0.5)   # JIT compilation outside the timing
         t_ref, y_ref = median_of(rep, lambda: reference.simulate(stop, 0.5))
@@ -124,7 +130,8 @@ def main(argv=None):
               f"{np.max(np.abs(np.asarray(y_bare) - np.asarray(y_ref)[:3]) / np.abs(np.asarray(y_ref)[:3])):.2e}")
     else:
         print("compiled reference skipped: numba is not installed (pip install -e .[bench])")
-    return {"rtf_loop": stop / t_loop, "rtf_bare": stop / t_bare, "rtf_avg": stop / t_avg}
+    return {"rtf_loop": stop / t_loop, "rtf_bare": stop / t_bare, "rtf_avg": stop / t_avg,
+            "rtf_knee": stop / t_knee}
 
 
 if __name__ == "__main__":

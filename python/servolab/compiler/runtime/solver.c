@@ -1242,21 +1242,20 @@ static double path_value(const SLPath *p, double tau, double *slope)
 }
 
 /* Smallest tau in (0, h] (to rounding of t0 + tau) at which (p(tau) > 0) differs from
- * positive_at_0: Newton on a bracket, nudged across the root once converged so that the
- * bracket closes from both sides; -1 if p(h) does not differ.  h_is_root: h is another
+ * positive_at_0, given p(h) = p_h that differs: Newton on a bracket, nudged across the root
+ * once converged so that the bracket closes from both sides.  h_is_root: h is another
  * indicator's root, tested first as this one's (indicators crossing together). */
-static double path_root(const SLPath *path, int positive_at_0, double t0, double h, int h_is_root)
+static double path_root(const SLPath *path, int positive_at_0, double t0, double h, double p_h,
+                        int h_is_root)
 {
     double lo = 0.0, hi = h, tau, slope, p;
     double tol = 2.0 * DBL_EPSILON * fmax(fabs(t0), fabs(t0 + h));
     int iter;
-    p = path_value(path, h, &slope);
-    if ((p > 0.0) == positive_at_0) return -1.0;
     if (h_is_root && h > tol) {
         double before = path_value(path, h - tol, &slope);
         if ((before > 0.0) == positive_at_0) return h;
     }
-    tau = h * path->a[0] / (path->a[0] - p);   /* secant on the bracket */
+    tau = h * path->a[0] / (path->a[0] - p_h);   /* secant on the bracket */
     for (iter = 0; iter < 100; iter++) {
         double next;
         if (!(tau > lo && tau < hi)) tau = 0.5 * (lo + hi);
@@ -1338,18 +1337,16 @@ static int exp_locate(SLSolver *s, SLModel *m, double t0, double h, double t1, d
     if ((s->npoly == 0 && !s->spectral) || !s->jac_valid) return 1;
     for (k = 0; k < NZS; k++) {
         int p0 = s->z0[k] > 0.0, p1 = s->z1[k] > 0.0;
-        double root, slope;
+        double slope, p_end;
         if (p0 == p1 || p1 == (m->rel[sl_state_relation[k]] != 0)) continue;
         indicator_path(s, k, &path);
         /* not affine: dz/dx is a difference quotient (perhaps a few steps old); the mismatch
          * at the step end spread linearly */
         if (!SL_JACOBIAN_CONSTANT) path.a[1] += (s->z1[k] - path_value(&path, h, &slope)) / h;
-        root = path_root(&path, p0, t0, best, kfirst >= 0);
-        if (root < 0.0) {
-            if (best == h) return 1;   /* the series does not see this crossing */
-            continue;                  /* it crosses after an earlier root */
-        }
-        best = root;
+        /* the path's value at the step end is z1 (to rounding): crossed */
+        p_end = (kfirst < 0) ? s->z1[k] : path_value(&path, best, &slope);
+        if ((p_end > 0.0) == p0) continue;   /* it crosses after an earlier root */
+        best = path_root(&path, p0, t0, best, p_end, kfirst >= 0);
         kfirst = k;
         if (!SL_JACOBIAN_CONSTANT) first = path;
     }
