@@ -97,6 +97,19 @@ def test_exponential_solver_is_exact_with_or_without_the_eigen_decomposition(tmp
         assert (steps > 0) == spectral, statistics
 
 
+@pytest.mark.parametrize("interval", [1.0, 0.5, 0.2, 0.07])
+def test_when_clause_samples_an_algebraic_variable_at_a_time_event(tmp_path, interval):
+    """The sampled y = 3x + 1 is computed by the model's evaluation: each sample sees it at its
+    instant, with the samples inside a doStep or at its end."""
+    fmu = servolab.build_fmu(MODELS / "WhenSamplesAlgebraic.mo", "WhenSamplesAlgebraic", tmp_path)
+    result = simulate_fmu(str(fmu), fmi_type="CoSimulation", stop_time=1.0, output_interval=interval,
+                          output=["out"])
+    t = result["time"]
+    last = np.floor(np.minimum(t, 0.8) / 0.2 + 1e-9) * 0.2   # the last sample at or before t
+    expected = np.where(t >= 0.2 - 1e-12, 3 * (1 - np.exp(-0.5 * last)) / 0.5 + 1, 0.0)
+    np.testing.assert_allclose(result["out"], expected, rtol=1e-12, atol=1e-12)
+
+
 def exponential_nonlinear(t, k=1e4):
     """ExponentialNonlinear integrated by scipy (Radau, rtol 1e-12)."""
     from scipy.integrate import solve_ivp

@@ -1168,19 +1168,10 @@ static int exponential_step(SLSolver *s, SLModel *m, double t, double h, double 
     }
 #else
     {   /* affine: the indicators at the step end follow from dz/dx, dz/dt; where they show a
-         * crossing, the model is evaluated only at the event exp_locate finds.  At a time event
-         * the state relations keep their values up to t1 and the event iteration evaluates the
-         * model once the time relations have switched: only time and states are set (a
-         * when-clause reading a variable of the model reads it again once evaluated) */
+         * crossing, the model is evaluated only at the event exp_locate finds */
         affine_indicators(s, h, s->x1, s->z1);
         s->z1_predicted = NZS > 0 && crossed(m, s->z0, s->z1);
         if (s->z1_predicted) return 0;
-        if (s->to_time_event) {
-            m->time = t1;
-            set_states(m, s->x1);
-            s->z1_predicted = s->model_stale = 1;
-            return 0;
-        }
     }
 #endif
     if (eval_at(s, m, t1, s->x1, s->f1)) return -1;
@@ -1488,16 +1479,11 @@ static int count_event(SLSolver *s, SLModel *m, double t)
     return 0;
 }
 
-/* After an event at the current model point (evaluated by eval_at, or only its time and
- * states set: model_stale): event iteration, then reload x0, k[0], z0 from the model. */
+/* After an event at the current model point (evaluated by eval_at): event
+ * iteration, then reload x0, k[0], z0 from the model. */
 static int restart_after_event(SLSolver *s, SLModel *m)
 {
-    int rounds = sl_rt_event_iteration(m, 0);
-    if (rounds < 0) return -1;
-    if (rounds == 0 && s->model_stale) {   /* nothing switched: evaluate, and check again */
-        if (sl_rt_evaluate_derivatives(m) || sl_rt_event_iteration(m, 0) < 0) return -1;
-    }
-    s->model_stale = 0;
+    if (sl_rt_event_iteration(m, 0) < 0) return -1;
     get_states(m, s->x0);
     get_derivatives(m, s->k[0]);
     model_state_indicators(m, s->z0);
@@ -1535,7 +1521,6 @@ static int integrate(SLSolver *s, SLModel *m, double t_end)
     /* Fresh start (inputs may have changed): evaluate, bring relations up to
      * date (an input change may switch a relation), no FSAL reuse. */
     s->t_ok = t;
-    s->model_stale = 0;
     get_states(m, s->x0);
     if (eval_at(s, m, t, s->x0, NULL)) return -1;
     nchanged = sl_rt_event_iteration(m, 0);
@@ -1572,7 +1557,6 @@ static int integrate(SLSolver *s, SLModel *m, double t_end)
             return -1;
         }
 
-        s->to_time_event = clipped && time_event;
         rc = meth->step(s, m, t, h, t1, &err);
         if (rc < 0) return -1;
         if (rc > 0) fac = FAC_SINGULAR;   /* step impossible with this h */
