@@ -742,38 +742,22 @@ static int real_eigenvalues(double *A, double norm, double *lam)
 }
 
 /* v := the eigenvector of J for lambda (|v| = 1, infinity norm): two steps of inverse
- * iteration from (1, ..., 1) with J - lambda I, whose near-zero pivots are eps |J|. */
-static void eigenvector(const double *J, double lambda, double norm, double *v)
+ * iteration from (1, ..., 1) with J - (lambda + delta) I, delta = 1024 eps |J| (not singular
+ * to sl_lu_factor; another eigenvector's share shrinks by delta / gap per step); nonzero if it
+ * cannot be factored. */
+static int eigenvector(const double *J, double lambda, double norm, double *v)
 {
-    double B[NX * NX], t;
-    int piv[NX], i, j, k, round;
+    double B[NX * NX], big;
+    int piv[NX], i, round;
     for (i = 0; i < NX * NX; i++) B[i] = J[i];
-    for (i = 0; i < NX; i++) { B[i * NX + i] -= lambda; v[i] = 1.0; }
-    for (k = 0; k < NX; k++) {   /* B = P L U, partial pivoting */
-        int p = k;
-        for (i = k + 1; i < NX; i++)
-            if (fabs(B[i * NX + k]) > fabs(B[p * NX + k])) p = i;
-        piv[k] = p;
-        for (j = 0; j < NX; j++) { t = B[k * NX + j]; B[k * NX + j] = B[p * NX + j]; B[p * NX + j] = t; }
-        if (fabs(B[k * NX + k]) < DBL_EPSILON * norm) B[k * NX + k] = copysign(DBL_EPSILON * norm, B[k * NX + k]);
-        for (i = k + 1; i < NX; i++) {
-            B[i * NX + k] /= B[k * NX + k];
-            for (j = k + 1; j < NX; j++) B[i * NX + j] -= B[i * NX + k] * B[k * NX + j];
-        }
-    }
+    for (i = 0; i < NX; i++) { B[i * NX + i] -= lambda + 1024.0 * DBL_EPSILON * norm; v[i] = 1.0; }
+    if (sl_lu_factor(NX, B, piv)) return 1;
     for (round = 0; round < 2; round++) {
-        double big = 0.0;
-        for (k = 0; k < NX; k++) {
-            t = v[piv[k]]; v[piv[k]] = v[k]; v[k] = t;
-            for (i = k + 1; i < NX; i++) v[i] -= B[i * NX + k] * v[k];
-        }
-        for (i = NX - 1; i >= 0; i--) {
-            for (j = i + 1; j < NX; j++) v[i] -= B[i * NX + j] * v[j];
-            v[i] /= B[i * NX + i];
-        }
-        for (i = 0; i < NX; i++) big = fmax(big, fabs(v[i]));
+        sl_lu_solve(NX, B, piv, v);
+        for (big = 0.0, i = 0; i < NX; i++) big = fmax(big, fabs(v[i]));
         for (i = 0; i < NX; i++) v[i] /= big;
     }
+    return 0;
 }
 
 /* B = D^-1 J D with D = diag(d) powers of two that bring each state's row and column of B to
@@ -825,7 +809,7 @@ static void spectral_decompose(SLModeEntry *e)
         double res = 0.0;
         /* within its rounding of zero an eigenvalue is zero (an integrator's): E_j = tau */
         if (fabs(e->lam[j]) <= 4.0 * NX * DBL_EPSILON * norm) e->lam[j] = 0.0;
-        eigenvector(B, e->lam[j], norm, v);
+        if (eigenvector(B, e->lam[j], norm, v)) return;
         for (i = 0; i < NX; i++) {
             double r = -e->lam[j] * v[i];
             for (k = 0; k < NX; k++) r += B[i * NX + k] * v[k];
