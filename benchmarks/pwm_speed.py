@@ -8,9 +8,10 @@ turn-on/off a state event), 1 s simulated unless ``--stop`` says otherwise:
 2. the same FMU without the controller: a bare Plant loop of 1 ms doSteps at m = 0.5;
 3. fmpy Model Exchange + CVode on the same FMU (m = 0.5, output every 1 ms) -- what a user
    would pick instead; run for ``--me-stop`` (it is slow) and scaled;
-4. the compiled exact reference of the same circuit (``pwm_reference.py``: numba, closed-form
-   2x2 exponentials per switching interval, Newton roots; the optional ``bench`` extra) and the
-   FMU/reference time ratio;
+4. the compiled exact reference of the same circuit (``pwm_reference.py``: the circuit written by
+   hand in C, closed-form 2x2 exponentials per switching interval with per-mode data cached,
+   Newton roots -- the physical floor), alone and under the same 1 kHz Python PI controller, and
+   the FMU/reference time ratios;
 5. AveragedDrive under the same 1 kHz loop (target >= 100x);
 6. for comparison, PWMDrive under the loop with ``Vknee = 0.7`` V (a silicon body diode, GateDrive's
    default): the diode across a conducting switch never conducts, so the two diode events per
@@ -78,14 +79,22 @@ def me_cvode(path, stop):
 
 
 def load_reference():
-    """benchmarks/pwm_reference.py, or None when numba (the ``bench`` extra) is missing."""
-    if importlib.util.find_spec("numba") is None or not (ROOT / "benchmarks" / "pwm_reference.py").exists():
-        return None
+    """benchmarks/pwm_reference.py (the compiled exact reference) as a module."""
     spec = importlib.util.spec_from_file_location("pwm_reference", ROOT / "benchmarks" / "pwm_reference.py")
     module = importlib.util.module_from_spec(spec)
     sys.modules["pwm_reference"] = module
     spec.loader.exec_module(module)
     return module
+
+
+def reference_loop(reference, stop, h=1e-3):
+    """The compiled reference under the benchmark's PI loop, sampled as cosimulate samples."""
+    controller, plant = speed_loop(), reference.Reference()
+    for k in range(int(round(stop / h))):
+        w_m = plant.states()[1]
+        m = controller(k * h, {"w_l": w_m / plant.gear})["m"]
+        plant.advance_to((k + 1) * h, m)
+    return plant.states()[1] / plant.gear
 
 
 def main(argv=None):
@@ -108,30 +117,29 @@ def main(argv=None):
                                                            start_values={"Vknee": 0.7}, output_interval=1e-3))
     t_me, me = median_of(1, lambda: me_cvode(pwm, args.me_stop))
     reference = load_reference()
+    reference.simulate(1e-3, 0.5)   # compiled outside the timing
+    t_ref, y_ref = median_of(rep, lambda: reference.simulate(stop, 0.5))
+    t_ref_loop, w_ref_loop = median_of(rep, lambda: reference_loop(reference, stop))
     rows = [("PWMDrive + 1 kHz Python PI loop (cosimulate)", t_loop, stop, ">= 30x (aim 60x)"),
             ("PWMDrive bare Plant loop, 1 ms doSteps, m = 0.5", t_bare, stop, ""),
             ("fmpy ME + CVode on the same FMU, m = 0.5", t_me if me is not None else float("nan"),
              args.me_stop, ""),
+            ("compiled exact reference (C), m = 0.5", t_ref, stop, ""),
+            ("compiled exact reference + the same PI loop", t_ref_loop, stop, ""),
             ("AveragedDrive + 1 kHz Python PI loop", t_avg, stop, ">= 100x"),
             ("PWMDrive + PI loop, Vknee = 0.7 V (no diode events)", t_knee, stop, "")]
-    if reference is not None:
-        reference.simulate(1e-3, 0.5)   # JIT compilation outside the timing
-        t_ref, y_ref = median_of(rep, lambda: reference.simulate(stop, 0.5))
-        rows.insert(3, ("compiled exact reference (numba), m = 0.5", t_ref, stop, ""))
     print(f"{'case':52s} {'sim [s]':>8s} {'wall [s]':>9s} {'x real time':>12s}  target")
     for name, wall, simulated, target in rows:
         print(f"{name:52s} {simulated:8.3g} {wall:9.4f} {simulated / wall:12.3g}  {target}")
-    print(f"PI loop final w_l = {res.samples['w_l'][-1]:.6g} rad/s (AveragedDrive {res_avg.samples['w_l'][-1]:.6g})")
+    print(f"PI loop final w_l = {res.samples['w_l'][-1]:.6g} rad/s (reference under the same loop "
+          f"{w_ref_loop:.6g}; AveragedDrive {res_avg.samples['w_l'][-1]:.6g})")
     if me is not None:
         print(f"FMU CS vs fmpy ME + CVode per simulated second: {(t_me / args.me_stop) / (t_bare / stop):.1f}x faster")
-    if reference is not None:
-        print(f"FMU (bare loop) / compiled reference time: {t_bare / t_ref:.2f}; "
-              f"final (i, w_m, phi_m) relative difference "
-              f"{np.max(np.abs(np.asarray(y_bare) - np.asarray(y_ref)[:3]) / np.abs(np.asarray(y_ref)[:3])):.2e}")
-    else:
-        print("compiled reference skipped: numba is not installed (pip install -e .[bench])")
+    print(f"FMU / compiled reference time: bare {t_bare / t_ref:.2f}, under the PI loop {t_loop / t_ref_loop:.2f}; "
+          f"final (i, w_m, phi_m) relative difference "
+          f"{np.max(np.abs(np.asarray(y_bare) - np.asarray(y_ref)) / np.abs(np.asarray(y_ref))):.2e}")
     return {"rtf_loop": stop / t_loop, "rtf_bare": stop / t_bare, "rtf_avg": stop / t_avg,
-            "rtf_knee": stop / t_knee}
+            "rtf_knee": stop / t_knee, "rtf_reference_loop": stop / t_ref_loop}
 
 
 if __name__ == "__main__":
