@@ -1296,13 +1296,15 @@ static int roots_just_before(const SLSolver *s, const SLModel *m, const double *
 
 /* Event location on the series: each crossed indicator along the step is the polynomial
  * z0 + dz/dt tau + dz/dx y(tau) (exact for an affine model; a sum of exponentials on a
- * spectral step), its root is found by Newton, and the model is evaluated at the first time
- * at or after the earliest root where it shows the crossing (affine: aimed a few ulps past
- * it, where the model's rounding mostly agrees).  Not affine: the polynomial is made to meet the model's indicator at the
- * step end, a root the model does not confirm is corrected by Newton steps on the model's
- * value, and the bracket's left end, SL_EVENT_TOL / 2 earlier, must not show the crossing.
- * Returns 0 with the model evaluated at *tev (states in xt), 1 where this does not apply (the
- * caller brackets with model evaluations), -1 on failure. */
+ * spectral step), its root is found by Newton, and the event is the first time at or after
+ * the earliest root that shows the crossing.  Affine: aimed a few ulps past the root, where
+ * the model's rounding mostly agrees, and shown by the exact indicators (zt) without
+ * evaluating the model.  Not affine: the model shows it; the polynomial is made to meet the
+ * model's indicator at the step end, a root the model does not confirm is corrected by
+ * Newton steps on the model's value, and the bracket's left end, SL_EVENT_TOL / 2 earlier,
+ * must not show the crossing.  Returns 0 with the states at *tev in xt, the indicators in zt
+ * and (not affine) the model evaluated there, 1 where this does not apply (the caller
+ * brackets with model evaluations), -1 on failure. */
 static int exp_locate(SLSolver *s, SLModel *m, double t0, double h, double t1, double *tev)
 {
     SLPath path, first;
@@ -1336,9 +1338,13 @@ static int exp_locate(SLSolver *s, SLModel *m, double t0, double h, double t1, d
         if (te >= t1) te = t1;
         exponential_dense(s, (te - t0) / h, s->xt);
         if (te == t1) copy_x(s->xt, s->x1);
-        if (eval_at(s, m, te, s->xt, f)) return -1;
-        model_state_indicators(m, s->zt);
-        if (!SL_JACOBIAN_CONSTANT) path_value(&first, te - t0, &slope);
+        if (SL_JACOBIAN_CONSTANT) {
+            affine_indicators(s, te - t0, s->xt, s->zt);
+        } else {
+            if (eval_at(s, m, te, s->xt, f)) return -1;
+            model_state_indicators(m, s->zt);
+            path_value(&first, te - t0, &slope);
+        }
         if (crossed(m, s->z0, s->zt)) {
             /* not affine: a Newton step from the model's values at te must place the root of
              * every crossed indicator less than a quarter of the bracket's half width before te
@@ -1444,6 +1450,24 @@ static int locate_event(SLSolver *s, SLModel *m, const SLMethod *meth, double t0
     *tev = b;
     (void)za; (void)zb;
     return 0;
+}
+
+/* An affine model's event at t located on its exact indicators zt (states xt), the model not
+ * evaluated there: the relations of the crossed indicators take the values zt gives them and
+ * the model is evaluated once, in the new mode, where the event iteration starts (its first
+ * round confirms or corrects them), instead of first in the old mode to see the crossing. */
+static int enter_crossed_mode(SLSolver *s, SLModel *m, double t)
+{
+    int k;
+    for (k = 0; k < NZS; k++) {
+        int p = s->zt[k] > 0.0, *rel = &m->rel[sl_state_relation[k]];
+        if ((s->z0[k] > 0.0) != p && p != (*rel != 0)) {
+            *rel = p;
+            m->held_stale = 1;
+        }
+    }
+    (void)k; (void)s;
+    return eval_at(s, m, t, s->xt, NULL);
 }
 
 /* Bookkeeping shared by state and time events; returns -1 on chattering. */
@@ -1591,6 +1615,8 @@ static int integrate(SLSolver *s, SLModel *m, double t_end)
                 meth->dense(s, (tev - t) / h, s->xt);
                 if (tev == t1) copy_x(s->xt, s->x1);
                 if (eval_at(s, m, tev, s->xt, NULL)) return -1;
+            } else if (SL_JACOBIAN_CONSTANT && enter_crossed_mode(s, m, tev)) {
+                return -1;
             }
             s->n_state_events++;
             sl_rt_log_event(m, "state event at t=%.17g (step [%.17g, %.17g])", tev, t, t1);
