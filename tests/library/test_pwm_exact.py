@@ -6,7 +6,9 @@ interval, gate edges at their exact instants, diode switchings at the roots of t
 solution, Modelica's event iteration for the diode states.  It is checked here first (the
 Modelica bridge equations, scipy's solve_ivp with events, the energy balance, the averaged
 steady state), then the FMU is compared with it after 0.2 s, and the FMU's step size is shown
-not to change its values.
+not to change its values.  The compiled reference of ``benchmarks/pwm_speed.py`` (the same
+method written in C, ``benchmarks/pwm_reference.c``), against which the FMU's speed is judged,
+is checked against this one.
 """
 
 import importlib.util
@@ -25,18 +27,18 @@ CASES = [(1, 0.5), (1, -0.3), (2, 0.5), (2, -0.3)]     # (pwm_mode, m)
 IDS = ["bipolar-0.5", "bipolar-m0.3", "unipolar-0.5", "unipolar-m0.3"]
 
 
-def _load_reference():
-    """The helper module, loaded from its file (works under every pytest import mode)."""
-    name = "servolab_test_pwm_reference"
+def _load(name, path):
+    """A helper module, loaded from its file (works under every pytest import mode)."""
     if name not in sys.modules:
-        spec = importlib.util.spec_from_file_location(name, Path(__file__).with_name("pwm_reference.py"))
+        spec = importlib.util.spec_from_file_location(name, path)
         module = importlib.util.module_from_spec(spec)
         sys.modules[name] = module          # dataclasses look their module up while the class is made
         spec.loader.exec_module(module)
     return sys.modules[name]
 
 
-ref = _load_reference()
+ref = _load("servolab_test_pwm_reference", Path(__file__).with_name("pwm_reference.py"))
+bench = _load("servolab_bench_pwm_reference", Path(__file__).parents[2] / "benchmarks" / "pwm_reference.py")
 
 
 @pytest.fixture(scope="module")
@@ -114,6 +116,27 @@ def test_reference_averaged_steady_state(exact, mode, m):
     assert c.Kt * i == pytest.approx(damping * w, rel=1e-5)             # residual: J*dw/dt of the decay
     assert w == pytest.approx(c.Kt * v / (c.Kt**2 + c.R * damping), rel=1e-6)
     assert w == pytest.approx(c.Kt * m * c.Vdc / (c.Kt**2 + c.R * damping), rel=1e-3)
+
+
+@pytest.mark.parametrize("mode,m", CASES, ids=IDS)
+def test_compiled_benchmark_reference_agrees(exact, mode, m):
+    """benchmarks/pwm_reference.c (the speed benchmark's floor) after 0.2 s, in one call and in
+    1 ms calls, within 1e-10 relative of this reference."""
+    x, _, _ = exact(mode, m)
+    stepped = bench.Reference(pwm_mode=mode)
+    for k in range(1, 201):
+        stepped.advance_to(k * 1e-3, m)
+    for y in (bench.simulate(STOP, m, pwm_mode=mode), stepped.states()):
+        err = np.abs(np.array(y) - x) / np.abs(x)
+        assert err.max() < 1e-10, f"relative errors (i, w_m, phi_m): {err}"
+
+
+def test_compiled_benchmark_reference_with_dead_time_and_triangle_carrier():
+    """The C reference's gate schedule with a triangle carrier and 1 us dead time per leg."""
+    x, _ = ref.Reference(ref.Circuit(carrier=2, t_dead=1e-6)).simulate(0.05, 0.4)
+    y = bench.simulate(0.05, 0.4, carrier=2, t_dead=1e-6)
+    err = np.abs(np.array(y) - np.array(x)) / np.abs(np.array(x))
+    assert err.max() < 1e-10, f"relative errors (i, w_m, phi_m): {err}"
 
 
 # ---- the FMU against the reference ---------------------------------------------------------
