@@ -12,7 +12,8 @@
  * pwm_reference.py compiles it into a shared library and calls it through ctypes:
  * pf_size(); pf_init(state, c) with c the parameter vector of pwm_reference.py's
  * parameter_vector; pf_advance_to(state, t, m) runs to time t with the duty m sampled at every
- * period start inside; pf_states(state, x) gives (i, w_m, phi_m). */
+ * period start inside and returns w_m there (NaN on failure, pf_failed(state) says which);
+ * pf_states(state, x) gives (i, w_m, phi_m). */
 #include <math.h>
 #include <string.h>
 
@@ -35,8 +36,8 @@ typedef struct {
     int code;               /* gate bits 0-3 (A B C D), diode bits 4-7 */
     long period;            /* index of the current period */
     double done_in_period;  /* time already run in it */
-    int npieces;
-    double start[8], end[8];
+    int npieces;            /* the pieces of constant gates of a period at duty scheduled_m */
+    double scheduled_m, start[8], end[8];
     int gates[8];
     int failed;             /* 1: complex or repeated eigenvalues of the motor; 2: chattering */
 } Floor;
@@ -61,12 +62,15 @@ static int gates_at(const double *c, const double *legs, double tau)
     return gA | gB << 1 | gC << 2 | gD << 3;
 }
 
+/* the pieces of a period at duty m (kept while the duty repeats) */
 static void schedule(Floor *s, double m)
 {
     const double *c = s->c;
     double T = c[TPER], legs[4], pts[10], d1, d2;
     int n = 0, i, j;
     m = fmin(1.0, fmax(-1.0, m));
+    if (s->npieces > 0 && m == s->scheduled_m) return;
+    s->scheduled_m = m;
     d1 = 0.5 * (1.0 + m);
     d2 = c[PWM_MODE] == 1.0 ? d1 : 0.5 * (1.0 - m);
     if (c[CARRIER] == 1.0) {
@@ -185,23 +189,31 @@ static Mode *mode_of(Floor *s, int code)
 
 /* ---- propagation and events ---------------------------------------------------------------- */
 
-/* coefficients of a piece: i_eq, w_eq, ci_s, ci_f, cw_s, cw_f */
-static double current(const Mode *row, const double *co, double t, double *slope)
+/* i(t) and di/dt of a piece with coefficients co = (i_eq, w_eq, ci_s, ci_f, cw_s, cw_f), and
+ * e = (exp(l_s t), exp(l_f t)), which the propagation to t reuses */
+static double current(const Mode *row, const double *co, double t, double *slope, double *e)
 {
-    double a = co[2] * exp(row->ls * t), b = co[3] * exp(row->lf * t);
+    double a, b;
+    e[0] = t == 0.0 ? 1.0 : exp(row->ls * t);
+    e[1] = t == 0.0 ? 1.0 : exp(row->lf * t);
+    a = co[2] * e[0];
+    b = co[3] * e[1];
     *slope = row->ls * a + row->lf * b;
     return co[0] + a + b;
 }
 
-static double root(const Mode *row, const double *co, double target, double ta, double tb)
+/* root of the monotone i(t) - target in [ta, tb] (fa, fb the values there): Newton kept
+ * inside the bracket */
+static double root(const Mode *row, const double *co, double target, double ta, double tb,
+                   double fa, double fb)
 {
-    double d, fa = current(row, co, ta, &d) - target, fb = current(row, co, tb, &d) - target, t;
+    double d, e[2], t;
     int it;
     if (fa == 0.0) return ta;
     if (fb == 0.0) return tb;
     t = ta - fa * (tb - ta) / (fb - fa);
     for (it = 0; it < 200; it++) {
-        double f = current(row, co, t, &d) - target, tn;
+        double f = current(row, co, t, &d, e) - target, tn;
         if (f == 0.0) return t;
         if ((f > 0) == (fa > 0)) { ta = t; fa = f; } else tb = t;
         tn = d != 0.0 ? t - f / d : ta;
@@ -218,20 +230,22 @@ static double violation(const Mode *row, int code, int k, double i)
     return ((code >> (4 + k)) & 1) ? -sk : sk;
 }
 
-/* first diode switching in (0, dt]: local time, mask of the switching diodes in *mask */
-static double first_event(const Mode *row, int code, const double *co, double dt, int *mask)
+/* first diode switching in (0, dt]: local time, mask of the switching diodes in *mask, the
+ * exponentials at that time in e */
+static double first_event(const Mode *row, int code, const double *co, double dt, int *mask, double *e)
 {
-    double te = dt, num = -co[3] * row->lf, den = co[2] * row->ls, d;
+    double te = dt, num = -co[3] * row->lf, den = co[2] * row->ls, d, ia, ib = 0.0;
     int j, k;
     *mask = 0;
     if (num != 0.0 && den != 0.0 && (num > 0) == (den > 0))
         te = fmin(dt, fmax(0.0, log(num / den) / (row->ls - row->lf)));
+    ia = current(row, co, 0.0, &d, e);
     for (j = 0; j < 2; j++) {
-        double ta = j == 0 ? 0.0 : te, tb = j == 0 ? te : dt, ia, ib, dist = 0.0, target = 0.0, t, i;
+        double ta = j == 0 ? 0.0 : te, tb = j == 0 ? te : dt, dist = 0.0, target = 0.0, t, i;
         int best = -1;
         if (tb <= ta) continue;
-        ia = current(row, co, ta, &d);
-        ib = current(row, co, tb, &d);
+        if (j == 1) ia = ib;
+        ib = current(row, co, tb, &d, e);
         for (k = 0; k < 4; k++) {
             double ga = violation(row, code, k, ia), gb = violation(row, code, k, ib);
             if (gb > 0 && gb > ga) {
@@ -240,8 +254,8 @@ static double first_event(const Mode *row, int code, const double *co, double dt
             }
         }
         if (best < 0) continue;
-        t = dist > 0 ? root(row, co, target, ta, tb) : ta;
-        i = current(row, co, t, &d);
+        t = dist > 0 ? root(row, co, target, ta, tb, ia - target, ib - target) : ta;
+        i = current(row, co, t, &d, e);
         *mask = 1 << best;
         for (k = 0; k < 4; k++)     /* thresholds equal up to rounding (symmetric legs): together */
             if (violation(row, code, k, ib) > violation(row, code, k, ia) &&
@@ -249,7 +263,7 @@ static double first_event(const Mode *row, int code, const double *co, double dt
                 *mask |= 1 << k;
         return t;
     }
-    return dt;
+    return dt;   /* e: at tb = dt, the last one evaluated */
 }
 
 /* event iteration: the mode code with diode states consistent at current i */
@@ -277,7 +291,7 @@ static void piece(Floor *s, int gates, double dt)
     int n, code = resolve(s, gates | (s->code & 0xF0), x[0], 0);
     for (n = 0; n < MAX_EVENTS; n++) {
         const Mode *row = mode_of(s, code);
-        double d0 = x[0] - row->ieq, d1 = x[1] - row->weq, h, es, ef, slope;
+        double d0 = x[0] - row->ieq, d1 = x[1] - row->weq, h, e[2], slope;
         int mask;
         co[0] = row->ieq;
         co[1] = row->weq;
@@ -285,15 +299,13 @@ static void piece(Floor *s, int gates, double dt)
         co[3] = row->pf[0] * d0 + row->pf[1] * d1;
         co[4] = row->ps[2] * d0 + row->ps[3] * d1;
         co[5] = row->pf[2] * d0 + row->pf[3] * d1;
-        h = first_event(row, code, co, dt - t, &mask);
-        es = exp(row->ls * h);
-        ef = exp(row->lf * h);
+        h = first_event(row, code, co, dt - t, &mask, e);
         x[2] += co[1] * h + co[4] * (expm1(row->ls * h) / row->ls) + co[5] * (expm1(row->lf * h) / row->lf);
-        x[0] = co[0] + co[2] * es + co[3] * ef;
-        x[1] = co[1] + co[4] * es + co[5] * ef;
+        x[0] = co[0] + co[2] * e[0] + co[3] * e[1];
+        x[1] = co[1] + co[4] * e[0] + co[5] * e[1];
         t += h;
         if (mask == 0 || s->failed) break;
-        code = resolve(s, code ^ (mask << 4), current(row, co, h + LOOKAHEAD * s->c[TPER], &slope), mask);
+        code = resolve(s, code ^ (mask << 4), current(row, co, h + LOOKAHEAD * s->c[TPER], &slope, e), mask);
     }
     if (n == MAX_EVENTS) s->failed = 2;
     s->code = code;
@@ -305,9 +317,9 @@ void pf_init(Floor *s, const double *c)
     memcpy(s->c, c, sizeof s->c);
 }
 
-/* from the present time to t_end at duty m (sampled at each period start inside); nonzero on
- * failure.  Time is period * T + the time run in the period, as in the model. */
-int pf_advance_to(Floor *s, double t_end, double m)
+/* from the present time to t_end at duty m (sampled at each period start inside): w_m at t_end,
+ * NaN on failure.  Time is period * T + the time run in the period, as in the model. */
+double pf_advance_to(Floor *s, double t_end, double m)
 {
     const double T = s->c[TPER], eps = 1e-12 * T;
     while (!s->failed) {
@@ -325,7 +337,9 @@ int pf_advance_to(Floor *s, double t_end, double m)
             s->done_in_period = 0.0;
         }
     }
-    return s->failed;
+    return s->failed ? NAN : s->x[1];
 }
+
+int pf_failed(const Floor *s) { return s->failed; }
 
 void pf_states(const Floor *s, double *x) { memcpy(x, s->x, sizeof s->x); }

@@ -51,7 +51,8 @@ def _compile():
         lib.pf_size.restype = ctypes.c_long
         lib.pf_init.argtypes = [ctypes.c_void_p, ctypes.c_void_p]
         lib.pf_advance_to.argtypes = [ctypes.c_void_p, ctypes.c_double, ctypes.c_double]
-        lib.pf_advance_to.restype = ctypes.c_int
+        lib.pf_advance_to.restype = ctypes.c_double
+        lib.pf_failed.argtypes = [ctypes.c_void_p]
         lib.pf_states.argtypes = [ctypes.c_void_p, ctypes.c_void_p]
         _library = lib
     return _library
@@ -96,10 +97,16 @@ class Reference:
             End time [s].
         m : float
             Signed duty (clamped to [-1, 1] as PWM.mo does).
+
+        Returns
+        -------
+        float
+            The motor speed w_m at `t` [rad/s].
         """
-        rc = self._lib.pf_advance_to(self._state, t, m)
-        if rc:
-            raise RuntimeError(FAILURES[rc])
+        w_m = self._lib.pf_advance_to(self._state, t, m)
+        if w_m != w_m:
+            raise RuntimeError(FAILURES.get(self._lib.pf_failed(self._state), "the state is not finite"))
+        return w_m
 
     def states(self):
         """(i, w_m, phi_m) now.

@@ -89,12 +89,11 @@ def load_reference():
 
 def reference_loop(reference, stop, h=1e-3):
     """The compiled reference under the benchmark's PI loop, sampled as cosimulate samples."""
-    controller, plant = speed_loop(), reference.Reference()
+    controller, plant, w_m = speed_loop(), reference.Reference(), 0.0
     for k in range(int(round(stop / h))):
-        w_m = plant.states()[1]
         m = controller(k * h, {"w_l": w_m / plant.gear})["m"]
-        plant.advance_to((k + 1) * h, m)
-    return plant.states()[1] / plant.gear
+        w_m = plant.advance_to((k + 1) * h, m)
+    return w_m / plant.gear
 
 
 def main(argv=None):
