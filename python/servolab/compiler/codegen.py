@@ -390,6 +390,7 @@ def generate_model_c(model, plan=None):
     body.append("    (void)m;")
     body.append("    return next;")
     out.append("double model_next_time_event(const SLModel *m)\n{\n" + "\n".join(body) + "\n}\n")
+    out.append(_update_time_relations(model, c, instants))
     exponential = model.experiment.get("solver") == "exponential"
     out.append(_mode_key(model, c, exponential))
     out.append("#ifndef SL_SOLVER_UNIT  /* fmu.c's solver unit reads only the above */\n")
@@ -1195,20 +1196,36 @@ def when_triggers(model):
     return triggers
 
 
+def _relation_update(model, c, instants, k):
+    """The lines that evaluate relation k into rel[k], counting a change."""
+    if instants[k]:
+        # the same instant expression as model_next_time_event: the relation switches exactly there
+        op = ">=" if instants[k].rising else "<"
+        value = f"(m->time) {op} ({c(instants[k].time)})"
+    else:
+        rel = model.relations[k]
+        value = f"({c(rel.lhs)}) {rel.op} ({c(rel.rhs)})"
+    return [f"    value = {value};", f"    if (value != m->rel[{k}]) {{ m->rel[{k}] = value; changed++; }}"]
+
+
+def _update_time_relations(model, c, instants):
+    """model_update_time_relations: the time-event relations alone (see model.h)."""
+    body = ["    int changed = 0, value;"]
+    for k, instant in enumerate(instants):
+        if instant:
+            body += _relation_update(model, c, instants, k)
+    body += ["    if (changed) m->held_stale = 1;", "    (void)value;", "    (void)m;", "    return changed;"]
+    return "int model_update_time_relations(SLModel *m)\n{\n" + "\n".join(body) + "\n}\n"
+
+
 def _update_relations(model, c, vr, instants):
     """model_update_relations: one event iteration step (see model.h)."""
     body = ["    int changed = 0, value;"]
     # every change of a value constant between events marks what is computed from them stale
     body += [f"    if (V({vr[pre]}) != V({vr[x]})) {{ V({vr[pre]}) = V({vr[x]}); m->held_stale = 1; }}"
              f"  /* pre({c_comment(x.name)}) */" for pre, x in model.pre_of.items()]
-    for k, rel in enumerate(model.relations):
-        if instants[k]:
-            # the same instant expression as model_next_time_event: the relation switches exactly there
-            op = ">=" if instants[k].rising else "<"
-            body.append(f"    value = (m->time) {op} ({c(instants[k].time)});")
-        else:
-            body.append(f"    value = ({c(rel.lhs)}) {rel.op} ({c(rel.rhs)});")
-        body.append(f"    if (value != m->rel[{k}]) {{ m->rel[{k}] = value; changed++; }}")
+    for k in range(len(model.relations)):
+        body += _relation_update(model, c, instants, k)
     body.append("    if (changed) m->held_stale = 1;")
     triggers = when_triggers(model)
     if triggers:

@@ -212,6 +212,11 @@ SL_UNIT_LOCAL SL_COLD int model_check_initial_values(SLModel *m);
 /* Earliest time event strictly after m->time, or a value >= 1e300 if none. */
 SL_UNIT_LOCAL double model_next_time_event(const SLModel *m);
 
+/* The relations that are time events alone, from m->time (their instants read parameters and
+ * discrete variables only), into rel[] as model_update_relations sets them; marks what is
+ * computed from them stale.  Returns the number that changed. */
+SL_UNIT_LOCAL int model_update_time_relations(SLModel *m);
+
 /* For a model affine between events: the NKEY values (discrete variables, relations) that
  * select its matrices df/dx, df/dt and those of the event indicators, from the last
  * evaluation.  Two evaluations with equal keys have equal matrices. */

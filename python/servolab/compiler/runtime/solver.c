@@ -1152,9 +1152,10 @@ static int exponential_step(SLSolver *s, SLModel *m, double t, double h, double 
     }
 #else
     {   /* affine: the indicators at the step end follow from dz/dx, dz/dt; where they show a
-         * crossing, the model is evaluated only at the event exp_locate finds */
+         * crossing, the model is evaluated only at the event exp_locate finds, and at a time
+         * event only once the event's relations switched (enter_time_event) */
         affine_indicators(s, h, s->x1, s->z1);
-        s->z1_predicted = NZS > 0 && crossed(m, s->z0, s->z1);
+        s->z1_predicted = s->to_time_event || (NZS > 0 && crossed(m, s->z0, s->z1));
         if (s->z1_predicted) return 0;
     }
 #endif
@@ -1470,6 +1471,18 @@ static int enter_crossed_mode(SLSolver *s, SLModel *m, double t)
     return eval_at(s, m, t, s->xt, NULL);
 }
 
+/* A time event at the end of an affine step that left the model unevaluated there: the time
+ * relations switch first and the model is evaluated once, with them, where the event iteration
+ * starts (when-clauses sample values at the event with its relations), instead of first in the
+ * old mode, which the iteration's first round would discard.  The model's time and states
+ * are the event's. */
+static int enter_time_event(SLSolver *s, SLModel *m)
+{
+    model_update_time_relations(m);
+    s->n_evals++;
+    return sl_rt_evaluate_derivatives(m);
+}
+
 /* Bookkeeping shared by state and time events; returns -1 on chattering. */
 static int count_event(SLSolver *s, SLModel *m, double t)
 {
@@ -1565,6 +1578,7 @@ static int integrate(SLSolver *s, SLModel *m, double t_end)
             return -1;
         }
 
+        s->to_time_event = SL_JACOBIAN_CONSTANT && s->method == SL_METHOD_EXPONENTIAL && clipped && time_event;
         rc = meth->step(s, m, t, h, t1, &err);
         if (rc < 0) return -1;
         if (rc > 0) fac = FAC_SINGULAR;   /* step impossible with this h */
@@ -1638,6 +1652,10 @@ static int integrate(SLSolver *s, SLModel *m, double t_end)
         s->jac_valid = 0;   /* df/dx and df/dt change along the solution */
 #endif
         if (clipped && time_event && t1 == t_stop) {
+            if (s->to_time_event) {   /* the step did not evaluate at t1 (its k[0] is reloaded below) */
+                m->time = t1;
+                set_states(m, s->x1);
+            }
             if (t1 == t_end) {
                 memcpy(&s->pending, m, SL_MODEL_STATE_SIZE);
                 s->has_pending = 1;
@@ -1645,6 +1663,7 @@ static int integrate(SLSolver *s, SLModel *m, double t_end)
             s->n_time_events++;
             sl_rt_log_event(m, "time event at t=%.17g", t);
             if (count_event(s, m, t)) return -1;
+            if (s->to_time_event && enter_time_event(s, m)) return -1;
             if (restart_after_event(s, m)) return -1;
             t_next = model_next_time_event(m);
         }

@@ -222,6 +222,8 @@ typedef struct SLSolver {
      * on z0 + dz/dx (x - x0) + dz/dt (t - t0) without evaluating the model */
     double zjac[SL_DIM(NZS) * SL_DIM(NX)], zdt[SL_DIM(NZS)];
     int z1_predicted;             /* the step set z1 from zjac, zdt and did not evaluate at t1 */
+    int to_time_event;            /* the step ends at a time event: an affine one need not
+                                   * evaluate there (the event evaluates after its relations) */
     /* exponential method: the step's series y(tau) = sum_k poly[k] tau^(k+1), k < npoly
      * (npoly = 0: the matrix exponential instead), its step hstep, the forcing by time and
      * the interpolated remainder (u2 tau + u3 tau^2), |J|, the cache of modes and the
