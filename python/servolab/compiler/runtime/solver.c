@@ -1186,14 +1186,14 @@ static double poly_value(const double *a, int n, double tau, double *slope)
     return p;
 }
 
-/* An indicator along the step: the polynomial a[0..n] in tau or, spectral (e not NULL),
- * a[0] + a[1] tau + sum_j w_j E_j(tau). */
+/* An indicator along the step: the polynomial a[0..n] in tau or, spectral (ne >= 0),
+ * a[0] + a[1] tau + sum_j w_j expm1(lam_j tau) over the ne nonzero eigenvalues. */
 typedef struct SLPath {
     int n;
     double a[SL_TAYLOR_TERMS + 1];
 #if SL_SPECTRAL
-    const SLModeEntry *e;
-    double w[NX], slope0;   /* the path's weights of expm1(lambda_j tau); slope at 0 */
+    int ne;
+    double lam[NX], w[NX], wl[NX], slope0;   /* wl_j = w_j lam_j; the slope at 0 */
 #endif
 } SLPath;
 
@@ -1201,15 +1201,14 @@ typedef struct SLPath {
 static double path_value(const SLPath *p, double tau, double *slope)
 {
 #if SL_SPECTRAL
-    if (p->e) {   /* a[0] + a[1] tau + sum_j w_j expm1(lambda_j tau) */
+    if (p->ne >= 0) {
         double v = p->a[0] + p->a[1] * tau, d = p->slope0;
         int j;
-        for (j = 0; j < NX; j++)
-            if (p->e->lam[j] != 0.0) {
-                double em = expm1(p->e->lam[j] * tau);
-                v += p->w[j] * em;
-                d += p->w[j] * p->e->lam[j] * em;
-            }
+        for (j = 0; j < p->ne; j++) {
+            double em = expm1(p->lam[j] * tau);
+            v += p->w[j] * em;
+            d += p->wl[j] * em;
+        }
         *slope = d;
         return v;
     }
@@ -1251,20 +1250,26 @@ static void indicator_path(const SLSolver *s, int k, SLPath *path)
     int i, j;
     path->a[0] = s->z0[k];
 #if SL_SPECTRAL
-    path->e = NULL;
+    path->ne = -1;
     if (s->spectral) {
         /* z0 + zdt tau + sum_j w_j E_j(tau), w_j = (dz/dx V)_kj g_j: the zero eigenvalues'
          * terms are linear, the others' w_j expm1(lambda_j tau) (spec_g holds g_j / lambda_j)
          * with slope w_j lambda_j (1 + expm1) */
         const SLModeEntry *e = &s->modes[s->spec_mode];
-        path->e = e;
+        path->ne = 0;
         path->n = 1;
         path->a[1] = s->zdt[k];
         path->slope0 = 0.0;
         for (j = 0; j < NX; j++) {
-            path->w[j] = e->zvec[k * NX + j] * s->spec_g[j];
-            if (e->lam[j] == 0.0) path->a[1] += path->w[j];
-            else path->slope0 += path->w[j] * e->lam[j];
+            double w = e->zvec[k * NX + j] * s->spec_g[j];
+            if (e->lam[j] == 0.0) {
+                path->a[1] += w;
+            } else {
+                path->lam[path->ne] = e->lam[j];
+                path->w[path->ne] = w;
+                path->wl[path->ne++] = w * e->lam[j];
+                path->slope0 += w * e->lam[j];
+            }
         }
         path->slope0 += path->a[1];
         return;
