@@ -110,6 +110,24 @@ def test_when_clause_samples_an_algebraic_variable_at_a_time_event(tmp_path, int
     np.testing.assert_allclose(result["out"], expected, rtol=1e-12, atol=1e-12)
 
 
+@pytest.mark.parametrize("fmi_type,interval", [("CoSimulation", 0.3), ("CoSimulation", 0.25),
+                                               ("ModelExchange", 0.3), ("ModelExchange", 0.25)])
+def test_when_clause_samples_a_variable_its_own_event_switches(tmp_path, fmi_type, interval):
+    """y = v sampled when time >= 0.5, v = if time >= 0.5 then 2x else 0 (x = t): Modelica's
+    equations hold together at the event, so y = 1.  The event inside a doStep, at a
+    communication point (redone at the next doStep) and under Model Exchange; without the
+    evaluation before the clause (codegen) the last three read v from before the relation
+    switched (y = 0)."""
+    fmu = servolab.build_fmu(MODELS / "WhenSamplesSwitched.mo", "WhenSamplesSwitched", tmp_path)
+    result = simulate_fmu(str(fmu), fmi_type=fmi_type, stop_time=1.0, output_interval=interval,
+                          output=["y", "v"])
+    t = result["time"]
+    after = t > 0.5 + 1e-9
+    np.testing.assert_array_equal(result["y"][after], 1.0)
+    np.testing.assert_array_equal(result["y"][t < 0.5 - 1e-9], 0.0)
+    np.testing.assert_allclose(result["v"][after], 2 * t[after], rtol=1e-12)
+
+
 def exponential_nonlinear(t, k=1e4):
     """ExponentialNonlinear integrated by scipy (Radau, rtol 1e-12)."""
     from scipy.integrate import solve_ivp

@@ -283,6 +283,21 @@ def _targets(step):
     return [step.target] if isinstance(step, Assignment) else list(step.unknowns)
 
 
+def _relation_dependent(model):
+    """The relations and every variable the steps compute from one (directly or through others)."""
+    decided = {rel.symbol for rel in model.relations}
+    steps = list(model.steps) + list(model.alias_steps)
+    grown = True
+    while grown:   # fixed point: does not rely on the steps being in dependency order
+        grown = False
+        for step in steps:
+            targets = set(_targets(step))
+            if not targets <= decided and _symbols(step) & decided:
+                decided |= targets
+                grown = True
+    return decided
+
+
 def _symbols(step):
     if isinstance(step, Assignment):
         exprs = [step.expr]
@@ -1257,10 +1272,15 @@ def _update_relations(model, c, vr, instants):
         # The equations of a firing clause hold together with the continuous
         # ones at the event instant: iterate them with model_evaluate until
         # the assigned values are consistent (clause equations may use
-        # variables computed from other assigned ones).
+        # variables computed from other assigned ones).  A clause that reads a
+        # variable a relation decides sees it with the relations just updated.
         any_fire = " || ".join(f"fire[{j}]" for j in range(len(triggers)))
         body += [f"    if ({any_fire}) {{",
-                 "        int round, assigned;",
+                 "        int round, assigned;"]
+        decided = _relation_dependent(model)
+        if any(sympy.sympify(w.expr).free_symbols & decided for w in model.when_assignments):
+            body.append("        if (changed && model_evaluate_derivatives(m)) return changed;")
+        body += [
                  f"        for (round = 0; round < {_MAX_WHEN_ROUNDS}; ++round) {{",
                  "            assigned = apply_when_clauses(m, fire);",
                  "            if (assigned == 0) break;",
