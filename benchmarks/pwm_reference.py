@@ -81,10 +81,11 @@ class Reference:
         unknown = set(parameters) - set(PARAMETERS)
         if unknown:
             raise TypeError(f"unknown parameters {sorted(unknown)}")
-        self.gear = float({**PARAMETERS, **parameters}["r"])
+        p = {**PARAMETERS, **parameters}
+        self.gear = float(p["r"])
         self._lib = _compile()
         self._state = ctypes.create_string_buffer(self._lib.pf_size())
-        c = parameter_vector({**PARAMETERS, **parameters})
+        c = parameter_vector(p)          # alive through the call that copies it
         self._lib.pf_init(self._state, c.ctypes.data)
         self._x = np.zeros(3)
 
