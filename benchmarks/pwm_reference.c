@@ -234,17 +234,17 @@ static double violation(const Mode *row, int code, int k, double i)
  * exponentials at that time in e */
 static double first_event(const Mode *row, int code, const double *co, double dt, int *mask, double *e)
 {
-    double te = dt, num = -co[3] * row->lf, den = co[2] * row->ls, d, ia, ib = 0.0;
+    double te = dt, num = -co[3] * row->lf, den = co[2] * row->ls, d, i0, ia, ib = 0.0;
     int j, k;
     *mask = 0;
     if (num != 0.0 && den != 0.0 && (num > 0) == (den > 0))
         te = fmin(dt, fmax(0.0, log(num / den) / (row->ls - row->lf)));
-    ia = current(row, co, 0.0, &d, e);
+    i0 = current(row, co, 0.0, &d, e);
     for (j = 0; j < 2; j++) {
         double ta = j == 0 ? 0.0 : te, tb = j == 0 ? te : dt, dist = 0.0, target = 0.0, t, i;
         int best = -1;
         if (tb <= ta) continue;
-        if (j == 1) ia = ib;
+        ia = (j == 1 && te > 0.0) ? ib : i0;   /* i at ta: the first piece's end, or the start */
         ib = current(row, co, tb, &d, e);
         for (k = 0; k < 4; k++) {
             double ga = violation(row, code, k, ia), gb = violation(row, code, k, ib);

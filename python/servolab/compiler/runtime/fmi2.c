@@ -256,13 +256,19 @@ int sl_rt_evaluate_outputs(SLModel *m)
  * already consistent), -1 on error. */
 int sl_rt_event_iteration(SLModel *m, int outputs)
 {
-    int iter;
+    int iter, timed;
+    /* the relations on time switch first and the model is evaluated with them: every path to
+     * an event (inside a doStep, its redo at the next one, Model Exchange) starts its rounds
+     * from the same values, and what those relations decide is seen by the first round */
+    timed = model_update_time_relations(m) > 0;
+    if (timed && sl_rt_evaluate_derivatives(m)) return -1;
     for (iter = 0; iter <= SL_MAX_EVENT_ITER; iter++) {
         int changed;
         m->evaluated = 0;
         changed = model_update_relations(m);
         if (m->failed) return -1;
-        if (changed == 0) return (outputs && iter > 0 && sl_rt_evaluate(m)) ? -1 : iter;
+        if (changed == 0)
+            return (outputs && (iter > 0 || timed) && sl_rt_evaluate(m)) ? -1 : iter + timed;
         /* when-clauses that re-evaluated the model leave nothing to evaluate again */
         if (m->evaluated ? check_finite(m, 0) : sl_rt_evaluate_derivatives(m)) return -1;
     }
@@ -899,7 +905,7 @@ fmi2Status fmi2EnterEventMode(fmi2Component comp)
 fmi2Status fmi2NewDiscreteStates(fmi2Component comp, fmi2EventInfo *info)
 {
     SLModel *m;
-    int changed;
+    int changed, timed;
     double tnext;
     CHECK_ME("fmi2NewDiscreteStates", ST_EVENT);
     if (!info) { LOG_ERR(c, "fmi2NewDiscreteStates: eventInfo is NULL"); return fmi2Error; }
@@ -909,8 +915,10 @@ fmi2Status fmi2NewDiscreteStates(fmi2Component comp, fmi2EventInfo *info)
                 "event iterations)", m->time, SL_MAX_ME_EVENT_ITER);
         return fail(c);
     }
+    /* the relations on time first, as sl_rt_event_iteration: the round sees what they decide */
+    timed = model_update_time_relations(m);
     if (sl_rt_evaluate(m)) return fail(c);
-    changed = model_update_relations(m);
+    changed = model_update_relations(m) + timed;
     if (m->failed) return fail(c);
     c->d.dirty = changed > 0;
     c->d.outputs_dirty = 0;

@@ -1311,7 +1311,8 @@ static int roots_just_before(const SLSolver *s, const SLModel *m, const double *
  * must not show the crossing.  Returns 0 with the states at *tev in xt, the indicators in zt
  * and (not affine) the model evaluated there, 1 where this does not apply (the caller
  * brackets with model evaluations), -1 on failure. */
-static int exp_locate(SLSolver *s, SLModel *m, double t0, double h, double t1, double *tev)
+static int exp_locate(SLSolver *s, SLModel *m, double t0, double h, double t1, double *tev,
+                      int by_model)
 {
     SLPath path, first;
     double best = h, gap, half, clear = t0;
@@ -1344,12 +1345,12 @@ static int exp_locate(SLSolver *s, SLModel *m, double t0, double h, double t1, d
         if (te >= t1) te = t1;
         exponential_dense(s, (te - t0) / h, s->xt);
         if (te == t1) copy_x(s->xt, s->x1);
-        if (SL_JACOBIAN_CONSTANT) {
+        if (SL_JACOBIAN_CONSTANT && !by_model) {
             affine_indicators(s, te - t0, s->xt, s->zt);
         } else {
             if (eval_at(s, m, te, s->xt, f)) return -1;
             model_state_indicators(m, s->zt);
-            path_value(&first, te - t0, &slope);
+            if (!SL_JACOBIAN_CONSTANT) path_value(&first, te - t0, &slope);
         }
         if (crossed(m, s->z0, s->zt)) {
             /* not affine: a Newton step from the model's values at te must place the root of
@@ -1458,22 +1459,37 @@ static int locate_event(SLSolver *s, SLModel *m, const SLMethod *meth, double t0
     return 0;
 }
 
-/* An affine model's event at t located on its exact indicators zt (states xt), the model not
- * evaluated there: the relations of the crossed indicators take the values zt gives them and
- * the model is evaluated once, in the new mode, where the event iteration starts (its first
- * round confirms or corrects them), instead of first in the old mode to see the crossing. */
+/* An affine model's event at t located on its indicators zt along the step (states xt), the
+ * model not evaluated there: the relations of the crossed indicators take the values zt gives
+ * them and the model is evaluated once, in the new mode, where the event iteration starts,
+ * instead of first in the old mode to see the crossing.  Returns 1 (relations restored, the
+ * model to be evaluated again) where the new mode's model disagrees: the caller then locates
+ * the event with the model, as for a model that is not affine; -1 on failure. */
 static int enter_crossed_mode(SLSolver *s, SLModel *m, double t)
 {
-    int k;
+    int k, disagree = 0;
+    unsigned char flipped[SL_DIM(NZS)];
     for (k = 0; k < NZS; k++) {
         int p = s->zt[k] > 0.0, *rel = &m->rel[sl_state_relation[k]];
-        if ((s->z0[k] > 0.0) != p && p != (*rel != 0)) {
+        flipped[k] = (s->z0[k] > 0.0) != p && p != (*rel != 0);
+        if (flipped[k]) {
             *rel = p;
             m->held_stale = 1;
         }
     }
-    (void)k; (void)s;
-    return eval_at(s, m, t, s->xt, NULL);
+    if (eval_at(s, m, t, s->xt, NULL)) return -1;
+    /* dz/dx and dz/dt are difference quotients, exact to rounding: where the model, in the new
+     * mode, does not give a flipped relation its value, nothing may act on that mode (the
+     * iteration's first round runs the when-clauses): the relations are restored */
+    model_state_indicators(m, s->zt);
+    for (k = 0; k < NZS; k++)
+        if (flipped[k] && (s->zt[k] > 0.0) != (m->rel[sl_state_relation[k]] != 0)) disagree = 1;
+    if (!disagree) return 0;
+    for (k = 0; k < NZS; k++)
+        if (flipped[k]) m->rel[sl_state_relation[k]] = !m->rel[sl_state_relation[k]];
+    m->held_stale = 1;
+    (void)flipped;
+    return 1;
 }
 
 /* A time event at the end of an affine step that left the model unevaluated there: the time
@@ -1486,6 +1502,16 @@ static int enter_time_event(SLSolver *s, SLModel *m)
     model_update_time_relations(m);
     s->n_evals++;
     return sl_rt_evaluate_derivatives(m);
+}
+
+/* The model at time t, states x, as it is before the event there at the end of a doStep: the
+ * next doStep redoes that event from it with the inputs the master set at t. */
+static void keep_pending(SLSolver *s, SLModel *m, double t, const double *x)
+{
+    m->time = t;
+    set_states(m, x);
+    memcpy(&s->pending, m, SL_MODEL_STATE_SIZE);
+    s->has_pending = 1;
 }
 
 /* Bookkeeping shared by state and time events; returns -1 on chattering. */
@@ -1624,19 +1650,28 @@ static int integrate(SLSolver *s, SLModel *m, double t_end)
         else model_state_indicators(m, s->z1);      /* model is at (t1, x1) */
 
         if (NZS > 0 && crossed(m, s->z0, s->z1)) {
+            /* with a time event at the same instant at the doStep's end, the model as it is
+             * before both is kept for the redo with the inputs set at t_end */
+            const int redo = clipped && time_event && t1 == t_end;
             double tev;
-            int located = 1;
+            int located = 1, rc = 0;
             meth->prepare_dense(s, h);
-            if (s->method == SL_METHOD_EXPONENTIAL) located = exp_locate(s, m, t, h, t1, &tev);
+            if (s->method == SL_METHOD_EXPONENTIAL) located = exp_locate(s, m, t, h, t1, &tev, 0);
+            if (located == 0 && SL_JACOBIAN_CONSTANT) {
+                if (redo && tev == t1) keep_pending(s, m, tev, s->xt);
+                rc = enter_crossed_mode(s, m, tev);
+                if (rc > 0) located = exp_locate(s, m, t, h, t1, &tev, 1);   /* the model decides */
+                if (rc < 0) located = -1;
+            }
             if (located < 0) return -1;
             if (located > 0) {
                 if (locate_event(s, m, meth, t, h, t1, &tev)) return -1;
                 meth->dense(s, (tev - t) / h, s->xt);
                 if (tev == t1) copy_x(s->xt, s->x1);
                 if (eval_at(s, m, tev, s->xt, NULL)) return -1;
-            } else if (SL_JACOBIAN_CONSTANT && enter_crossed_mode(s, m, tev)) {
-                return -1;
             }
+            if (redo && tev == t1 && (located > 0 || rc > 0 || !SL_JACOBIAN_CONSTANT))
+                keep_pending(s, m, tev, s->xt);
             s->n_state_events++;
             sl_rt_log_event(m, "state event at t=%.17g (step [%.17g, %.17g])", tev, t, t1);
             if (count_event(s, m, tev)) return -1;
@@ -1661,10 +1696,7 @@ static int integrate(SLSolver *s, SLModel *m, double t_end)
                 m->time = t1;
                 set_states(m, s->x1);
             }
-            if (t1 == t_end) {
-                memcpy(&s->pending, m, SL_MODEL_STATE_SIZE);
-                s->has_pending = 1;
-            }
+            if (t1 == t_end) keep_pending(s, m, t1, s->x1);
             s->n_time_events++;
             sl_rt_log_event(m, "time event at t=%.17g", t);
             if (count_event(s, m, t)) return -1;

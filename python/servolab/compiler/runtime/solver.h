@@ -284,12 +284,14 @@ SL_INTERNAL int sl_rt_evaluate_derivatives(SLModel *m);
  * then every variable is evaluated (failure check only). */
 SL_INTERNAL int sl_rt_evaluate_outputs(SLModel *m);
 SL_INTERNAL int sl_rt_check_finite(SLModel *m);
-/* Event iteration at the current time: model_update_relations, re-evaluate
- * the derivative part (all the relations and when-clauses read), until no
- * relation changes (logs, errors on chattering).  Expects the derivative part
- * of r evaluated on entry; on success it is evaluated with the final
- * relations, and with `outputs` every variable is.  Returns the number of
- * rounds that changed something, -1 on error. */
+/* Event iteration at the current time: the time-event relations first
+ * (model_update_time_relations, re-evaluating where one switched), then
+ * model_update_relations, re-evaluate the derivative part (all the relations
+ * and when-clauses read), until no relation changes (logs, errors on
+ * chattering).  Expects the derivative part of r evaluated on entry; on
+ * success it is evaluated with the final relations, and with `outputs` every
+ * variable is.  Returns the number of rounds that changed something (the
+ * time relations' switch counting as one), -1 on error. */
 SL_INTERNAL int sl_rt_event_iteration(SLModel *m, int outputs);
 /* Debug message of category logEvents (only if enabled). */
 SL_INTERNAL void sl_rt_log_event(SLModel *m, const char *fmt, ...)
