@@ -128,6 +128,67 @@ def test_when_clause_samples_a_variable_its_own_event_switches(tmp_path, fmi_typ
     np.testing.assert_allclose(result["v"][after], 2 * t[after], rtol=1e-12)
 
 
+@pytest.mark.parametrize("interval", [1.0, 0.1, 0.05])
+def test_when_clause_never_acts_on_a_mode_the_event_discards(tmp_path, interval):
+    """RelayWhen: x = t crosses c, the relay makes v = x - 1 < 0 and a when-clause counts it:
+    once, at t = c, for thresholds on and between the communication points.  An affine event
+    shown by the indicators' difference quotients but not by the model once fired the clause
+    on the relay's guessed mode (n = 2, or n = 1 at the wrong time)."""
+    fmu = servolab.build_fmu(MODELS / "RelayWhen.mo", "RelayWhen", tmp_path)
+    for c in [k * 0.05 for k in range(1, 20)] + [0.123, 0.777]:
+        result = simulate_fmu(str(fmu), fmi_type="CoSimulation", stop_time=1.0, output_interval=interval,
+                              start_values={"c": c}, output=["n", "tv"])
+        assert result["n"][-1] == 1.0, f"c = {c}: n = {result['n'][-1]}"
+        assert abs(result["tv"][-1] - c) <= 1e-12, f"c = {c}: tv = {result['tv'][-1]!r}"
+
+
+@pytest.mark.parametrize("fmi_type,interval", [("CoSimulation", 0.3), ("CoSimulation", 0.25),
+                                               ("CoSimulation", 0.1), ("ModelExchange", 0.3),
+                                               ("ModelExchange", 0.25)])
+def test_event_paths_agree_on_relations_a_time_event_switches(tmp_path, fmi_type, interval):
+    """WhenTwoTriggers at t = 0.5: the time relation makes v = x - 1 < 0, so both triggers of one
+    clause become true together (n = 1, one activation) and w = 2, which the other clause samples
+    (y = 2) -- the same inside a doStep, at a communication point (the event redone at the next
+    doStep) and under Model Exchange, which gave n = 2 and y = 1 on some of them."""
+    fmu = servolab.build_fmu(MODELS / "WhenTwoTriggers.mo", "WhenTwoTriggers", tmp_path)
+    result = simulate_fmu(str(fmu), fmi_type=fmi_type, stop_time=1.0, output_interval=interval,
+                          output=["n", "y", "w"])
+    t = result["time"]
+    np.testing.assert_array_equal(result["n"][t > 0.5 + 1e-9], 1.0)
+    np.testing.assert_array_equal(result["y"][t > 0.5 + 1e-9], 2.0)
+    np.testing.assert_array_equal(result["n"][t < 0.5 - 1e-9], 0.0)
+
+
+@pytest.mark.parametrize("c", [0.5, 0.5 - 1e-16, 0.5 + 1e-16, 0.4999999999, 0.75])
+def test_time_event_at_a_step_end_samples_the_input_set_there_with_a_state_event(tmp_path, c):
+    """InputAtStateAndTimeEvent: doSteps to t = 0.5 with u = 1, then u = 2: the period-start-like
+    sample at t = 0.5 takes u = 2 (the event at a doStep's end is redone with the inputs set
+    there), also where the relation on x switches at the same instant (it took u = 1 there)."""
+    from fmpy import extract, read_model_description
+    from fmpy.fmi2 import FMU2Slave
+
+    fmu = servolab.build_fmu(MODELS / "InputAtStateAndTimeEvent.mo", "InputAtStateAndTimeEvent", tmp_path)
+    md = read_model_description(str(fmu))
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    slave = FMU2Slave(guid=md.guid, unzipDirectory=extract(str(fmu), str(tmp_path / "x")),
+                      modelIdentifier=md.coSimulation.modelIdentifier, instanceName="probe")
+    slave.instantiate()
+    slave.setupExperiment(startTime=0.0)
+    slave.setReal([vr["c"]], [c])
+    slave.enterInitializationMode()
+    slave.exitInitializationMode()
+    slave.setReal([vr["u"]], [1.0])
+    slave.doStep(0.0, 0.25)
+    slave.doStep(0.25, 0.25)
+    slave.setReal([vr["u"]], [2.0])
+    slave.doStep(0.5, 0.25)
+    s, w = slave.getReal([vr["s"], vr["w"]])
+    slave.terminate()
+    slave.freeInstance()
+    assert s == 2.0
+    assert w == (1.0 if c < 0.75 else 0.0)
+
+
 def exponential_nonlinear(t, k=1e4):
     """ExponentialNonlinear integrated by scipy (Radau, rtol 1e-12)."""
     from scipy.integrate import solve_ivp
