@@ -142,6 +142,18 @@ def test_when_clause_never_acts_on_a_mode_the_event_discards(tmp_path, interval)
         assert abs(result["tv"][-1] - c) <= 1e-12, f"c = {c}: tv = {result['tv'][-1]!r}"
 
 
+@pytest.mark.parametrize("interval", [1.0, 0.25, 0.1])
+def test_relation_its_own_event_makes_false_again_fires_nothing(tmp_path, interval):
+    """RelayMakesFalse: x and v = 2x cross zero together, and the relay's switch makes v = x - 1:
+    v is never positive, so the clause on v > 0 never fires (it fired once the new mode's
+    v, far from zero, was taken for a crossing shown by rounding alone)."""
+    fmu = servolab.build_fmu(MODELS / "RelayMakesFalse.mo", "RelayMakesFalse", tmp_path)
+    for x0 in (-0.25, -0.3, -0.123, -0.5):
+        result = simulate_fmu(str(fmu), fmi_type="CoSimulation", stop_time=1.0, output_interval=interval,
+                              start_values={"x0": x0}, output=["n"])
+        assert result["n"][-1] == 0.0, f"x0 = {x0}"
+
+
 @pytest.mark.parametrize("fmi_type,interval", [("CoSimulation", 0.3), ("CoSimulation", 0.25),
                                                ("CoSimulation", 0.1), ("ModelExchange", 0.3),
                                                ("ModelExchange", 0.25)])

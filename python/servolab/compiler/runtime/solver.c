@@ -1479,11 +1479,17 @@ static int enter_crossed_mode(SLSolver *s, SLModel *m, double t)
     }
     if (eval_at(s, m, t, s->xt, NULL)) return -1;
     /* dz/dx and dz/dt are difference quotients, exact to rounding: where the model, in the new
-     * mode, does not give a flipped relation its value, nothing may act on that mode (the
-     * iteration's first round runs the when-clauses): the relations are restored */
+     * mode, puts a flipped relation's indicator within rounding of zero on the other side, the
+     * crossing may be the quotients' alone, and nothing may act on that mode (the iteration's
+     * first round runs the when-clauses): the relations are restored.  An indicator the new
+     * mode moves away from zero (it depends on the relation that switched) is the iteration's
+     * to decide. */
     model_state_indicators(m, s->zt);
-    for (k = 0; k < NZS; k++)
-        if (flipped[k] && (s->zt[k] > 0.0) != (m->rel[sl_state_relation[k]] != 0)) disagree = 1;
+    for (k = 0; k < NZS; k++) {
+        double near = 1024.0 * DBL_EPSILON * (fabs(s->z0[k]) + fabs(s->z1[k]));
+        if (flipped[k] && (s->zt[k] > 0.0) != (m->rel[sl_state_relation[k]] != 0) && fabs(s->zt[k]) <= near)
+            disagree = 1;
+    }
     if (!disagree) return 0;
     for (k = 0; k < NZS; k++)
         if (flipped[k]) m->rel[sl_state_relation[k]] = !m->rel[sl_state_relation[k]];
