@@ -1303,9 +1303,10 @@ static int roots_just_before(const SLSolver *s, const SLModel *m, const double *
 /* Event location on the series: each crossed indicator along the step is the polynomial
  * z0 + dz/dt tau + dz/dx y(tau) (exact for an affine model; a sum of exponentials on a
  * spectral step), its root is found by Newton, and the event is the first time at or after
- * the earliest root that shows the crossing.  Affine: aimed a few ulps past the root, where
- * the model's rounding mostly agrees, and shown by the exact indicators (zt) without
- * evaluating the model.  Not affine: the model shows it; the polynomial is made to meet the
+ * the earliest root that shows the crossing.  Affine (by_model = 0): aimed a few ulps past the
+ * root, where the model's rounding mostly agrees, and shown by the indicators from dz/dx and
+ * dz/dt (zt, exact to rounding) without evaluating the model; by_model = 1 or not affine: the
+ * model shows it; the polynomial is made to meet the
  * model's indicator at the step end, a root the model does not confirm is corrected by
  * Newton steps on the model's value, and the bracket's left end, SL_EVENT_TOL / 2 earlier,
  * must not show the crossing.  Returns 0 with the states at *tev in xt, the indicators in zt
@@ -1463,8 +1464,9 @@ static int locate_event(SLSolver *s, SLModel *m, const SLMethod *meth, double t0
  * model not evaluated there: the relations of the crossed indicators take the values zt gives
  * them and the model is evaluated once, in the new mode, where the event iteration starts,
  * instead of first in the old mode to see the crossing.  Returns 1 (relations restored, the
- * model to be evaluated again) where the new mode's model disagrees: the caller then locates
- * the event with the model, as for a model that is not affine; -1 on failure. */
+ * model to be evaluated again) where the new mode's model puts a flipped relation's indicator
+ * within rounding of zero on the other side: the caller then locates the event with the model
+ * (exp_locate's by_model); -1 on failure. */
 static int enter_crossed_mode(SLSolver *s, SLModel *m, double t)
 {
     int k, disagree = 0;
@@ -1494,7 +1496,6 @@ static int enter_crossed_mode(SLSolver *s, SLModel *m, double t)
     for (k = 0; k < NZS; k++)
         if (flipped[k]) m->rel[sl_state_relation[k]] = !m->rel[sl_state_relation[k]];
     m->held_stale = 1;
-    (void)flipped;
     return 1;
 }
 
