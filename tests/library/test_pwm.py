@@ -324,7 +324,8 @@ def test_duty_outside_range_is_clamped_and_logged(fmu, model, m):
 
 BAD = [("f_pwm", 0.0, "f_pwm"), ("f_pwm", -1e3, "f_pwm"), ("t_dead", 25e-6, "t_dead"),
        ("t_dead", 40e-6, "t_dead"), ("t_dead", -1e-6, "t_dead"), ("L", -1e-3, "inductance L"),
-       ("L", 0.0, "inductance L"), ("R", -1.0, "resistance R"), ("Vdc", -12.0, "Vdc")]
+       ("L", 0.0, "inductance L"), ("R", -1.0, "resistance R"), ("Vdc", -12.0, "Vdc"),
+       ("Kt", 0.0, "torque constant Kt"), ("Kt", -13.4e-3, "torque constant Kt")]
 
 
 def init_failure(path, params):

@@ -25,6 +25,7 @@ equation
   assert(R >= 0, "DCMotor: the armature resistance R must not be negative");
   assert(L > 0, "DCMotor: the armature inductance L must be positive");
   assert(Im > 0, "DCMotor: the rotor inertia Im must be positive");
+  assert(Kt > 0, "DCMotor: the torque constant Kt must be positive (swap the terminals p and n to reverse the motor)");
   connect(p, resistor.p);
   connect(resistor.n, inductor.p);
   connect(inductor.n, emf.p);

@@ -18,13 +18,15 @@ partial model PartialTwoDriveArm "2-link arm with the parameters of a geared DC-
 
   ServoLab.Mechanics.Planar.Parts.Body drive2Housing(final m=m_drive2, final I=I_drive2) "Mass and inertia of drive 2 at the elbow";
 equation
-  // the drives' own checks of R, L, Im are on final-bound parameters, which rumoca 0.10.2
+  // the drives' own checks of R, L, Kt, Im are on final-bound parameters, which rumoca 0.10.2
   // evaluates at translation: checked here, on the plant's parameters
   assert(R1 >= 0, "armature resistance R1 must be >= 0");
   assert(L1 > 0, "armature inductance L1 must be > 0");
+  assert(Kt1 > 0, "torque constant Kt1 must be > 0 (swap the motor's terminals to reverse it)");
   assert(Im1 > 0, "rotor inertia Im1 must be > 0");
   assert(R2 >= 0, "armature resistance R2 must be >= 0");
   assert(L2 > 0, "armature inductance L2 must be > 0");
+  assert(Kt2 > 0, "torque constant Kt2 must be > 0 (swap the motor's terminals to reverse it)");
   assert(Im2 > 0, "rotor inertia Im2 must be > 0");
   assert(m_drive2 >= 0, "mass m_drive2 must be >= 0");
   assert(I_drive2 >= 0, "inertia I_drive2 must be >= 0");
