@@ -1197,47 +1197,79 @@ typedef struct SLPath {
 #endif
 } SLPath;
 
-/* The path's value at tau and its slope. */
-static double path_value(const SLPath *p, double tau, double *slope)
+/* The path's value at tau and its slope; em (spectral, if not NULL): the exponentials there. */
+static double path_value(const SLPath *p, double tau, double *slope, double *em)
 {
 #if SL_SPECTRAL
     if (p->ne >= 0) {
         double v = p->a[0] + p->a[1] * tau, d = p->slope0;
         int j;
         for (j = 0; j < p->ne; j++) {
-            double em = expm1(p->lam[j] * tau);
-            v += p->w[j] * em;
-            d += p->wl[j] * em;
+            double e = expm1(p->lam[j] * tau);
+            v += p->w[j] * e;
+            d += p->wl[j] * e;
+            if (em) em[j] = e;
         }
         *slope = d;
         return v;
     }
 #endif
+    (void)em;
     return poly_value(p->a, p->n, tau, slope);
 }
 
+/* A bound of |p''| where path_value left the exponentials em: the sum of the exponential terms'
+ * magnitudes (spectral); infinite for a polynomial, which is not bounded here. */
+static double path_bend(const SLPath *p, const double *em)
+{
+#if SL_SPECTRAL
+    if (p->ne >= 0) {
+        double b = 0.0;
+        int j;
+        for (j = 0; j < p->ne; j++) b += fabs(p->wl[j] * p->lam[j]) * (1.0 + em[j]);
+        return b;
+    }
+#endif
+    (void)p; (void)em;
+    return INFINITY;
+}
+
 /* Smallest tau in (0, h] (to rounding of t0 + tau) at which (p(tau) > 0) differs from
- * positive_at_0, given p(h) = p_h that differs: Newton on a bracket, nudged across the root
- * once converged so that the bracket closes from both sides.  h_is_root: h is another
- * indicator's root, tested first as this one's (indicators crossing together). */
+ * positive_at_0, given p(h) = p_h that differs: Newton on a bracket.  It ends when the bracket
+ * closes (an iterate converged is nudged across the root, so that it closes from both sides)
+ * or, where the path bounds |p''|, when Newton's error bound |p''| / (2 |p'|) step^2, taken
+ * twice, puts the root within a quarter of the tolerance of the next iterate: then tau is
+ * half the tolerance past it, without the evaluations that would close the bracket.
+ * h_is_root: h is another indicator's root, tested first as this one's (indicators crossing
+ * together). */
 static double path_root(const SLPath *path, int positive_at_0, double t0, double h, double p_h,
                         int h_is_root)
 {
-    double lo = 0.0, hi = h, tau, slope, p;
+    double lo = 0.0, hi = h, tau, slope, p, em[SL_DIM(NX)];
     double tol = 2.0 * DBL_EPSILON * fmax(fabs(t0), fabs(t0 + h));
     int iter;
     if (h_is_root && h > tol) {
-        double before = path_value(path, h - tol, &slope);
+        double before = path_value(path, h - tol, &slope, NULL);
         if ((before > 0.0) == positive_at_0) return h;
     }
     tau = h * path->a[0] / (path->a[0] - p_h);   /* secant on the bracket */
     for (iter = 0; iter < 100; iter++) {
         double next;
         if (!(tau > lo && tau < hi)) tau = 0.5 * (lo + hi);
-        p = path_value(path, tau, &slope);
+        p = path_value(path, tau, &slope, em);
         if ((p > 0.0) == positive_at_0) lo = tau; else hi = tau;
         if (hi - lo <= tol) break;
-        next = (slope != 0.0) ? tau - p / slope : 0.5 * (lo + hi);
+        if (slope != 0.0) {
+            double step = p / slope, miss;
+            next = tau - step;
+            /* a step this small is where the bound can hold: only then is it computed */
+            if (fabs(step) < 0x1p-20 * h && next > lo && next < hi) {
+                miss = fabs(path_bend(path, em) / slope) * step * step;
+                if (miss <= 0.25 * tol) return fmin(hi, next + miss + 0.5 * tol);
+            }
+        } else {
+            next = 0.5 * (lo + hi);
+        }
         if (fabs(next - tau) < 0.5 * tol) next = (tau == lo) ? tau + 0.5 * tol : tau - 0.5 * tol;
         tau = next;
     }
@@ -1327,9 +1359,9 @@ static int exp_locate(SLSolver *s, SLModel *m, double t0, double h, double t1, d
         indicator_path(s, k, &path);
         /* not affine: dz/dx is a difference quotient (perhaps a few steps old); the mismatch
          * at the step end spread linearly */
-        if (!SL_JACOBIAN_CONSTANT) path.a[1] += (s->z1[k] - path_value(&path, h, &slope)) / h;
+        if (!SL_JACOBIAN_CONSTANT) path.a[1] += (s->z1[k] - path_value(&path, h, &slope, NULL)) / h;
         /* the path's value at the step end is z1 (to rounding): crossed */
-        p_end = (kfirst < 0) ? s->z1[k] : path_value(&path, best, &slope);
+        p_end = (kfirst < 0) ? s->z1[k] : path_value(&path, best, &slope, NULL);
         if ((p_end > 0.0) == p0) continue;   /* it crosses after an earlier root */
         best = path_root(&path, p0, t0, best, p_end, kfirst >= 0);
         kfirst = k;
@@ -1351,7 +1383,7 @@ static int exp_locate(SLSolver *s, SLModel *m, double t0, double h, double t1, d
         } else {
             if (eval_at(s, m, te, s->xt, f)) return -1;
             model_state_indicators(m, s->zt);
-            if (!SL_JACOBIAN_CONSTANT) path_value(&first, te - t0, &slope);
+            if (!SL_JACOBIAN_CONSTANT) path_value(&first, te - t0, &slope, NULL);
         }
         if (crossed(m, s->z0, s->zt)) {
             /* not affine: a Newton step from the model's values at te must place the root of
