@@ -128,15 +128,19 @@ def test_when_clause_samples_a_variable_its_own_event_switches(tmp_path, fmi_typ
     np.testing.assert_allclose(result["v"][after], 2 * t[after], rtol=1e-12)
 
 
-@pytest.mark.parametrize("interval", [1.0, 0.1, 0.05])
-def test_when_clause_never_acts_on_a_mode_the_event_discards(tmp_path, interval):
+@pytest.mark.parametrize("fmi_type,interval", [("CoSimulation", 1.0), ("CoSimulation", 0.1),
+                                               ("CoSimulation", 0.05), ("ModelExchange", 0.3),
+                                               ("ModelExchange", 0.25), ("ModelExchange", 0.1)])
+def test_when_clause_never_acts_on_a_mode_the_event_discards(tmp_path, fmi_type, interval):
     """RelayWhen: x = t crosses c, the relay makes v = x - 1 < 0 and a when-clause counts it:
     once, at t = c, for thresholds on and between the communication points.  An affine event
     shown by the indicators' difference quotients but not by the model once fired the clause
-    on the relay's guessed mode (n = 2, or n = 1 at the wrong time)."""
+    on the relay's guessed mode (n = 2, or n = 1 at the wrong time).  Under Model Exchange
+    (fmpy's CVode) the event was missed (n = 0): restarted at its root, where the indicator
+    x - c was exactly 0, CVODE took the sign from a little later as its start's."""
     fmu = servolab.build_fmu(MODELS / "RelayWhen.mo", "RelayWhen", tmp_path)
     for c in [k * 0.05 for k in range(1, 20)] + [0.123, 0.777]:
-        result = simulate_fmu(str(fmu), fmi_type="CoSimulation", stop_time=1.0, output_interval=interval,
+        result = simulate_fmu(str(fmu), fmi_type=fmi_type, stop_time=1.0, output_interval=interval,
                               start_values={"c": c}, output=["n", "tv"])
         assert result["n"][-1] == 1.0, f"c = {c}: n = {result['n'][-1]}"
         assert abs(result["tv"][-1] - c) <= 1e-12, f"c = {c}: tv = {result['tv'][-1]!r}"

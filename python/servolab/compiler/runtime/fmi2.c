@@ -1009,7 +1009,10 @@ fmi2Status fmi2GetDerivatives(fmi2Component comp, fmi2Real derivatives[], size_t
 }
 
 /* A time event's indicator is the sign of its relation (the master steps to its instant, which
- * fmi2NewDiscreteStates reports); the others' are the model's. */
+ * fmi2NewDiscreteStates reports); the others' are the model's, an exact 0 reported as -DBL_MIN:
+ * the same domain (z <= 0), but CVODE, restarted at the root it found where z = 0, takes the sign
+ * a little later for the sign at its start and so never reports the crossing to z > 0 that
+ * follows (fmpy's CVode missed the event of a relation x > c reached exactly). */
 fmi2Status fmi2GetEventIndicators(fmi2Component comp, fmi2Real eventIndicators[], size_t ni)
 {
     double z[SL_DIM(NZS)] = {0.0};
@@ -1021,7 +1024,7 @@ fmi2Status fmi2GetEventIndicators(fmi2Component comp, fmi2Real eventIndicators[]
     if (ensure_evaluated(c, 0)) return fail(c);
     for (i = 0; i < ni; i++) eventIndicators[i] = c->d.m.rel[i] ? 1.0 : -1.0;
     model_state_indicators(&c->d.m, z);
-    for (j = 0; j < NZS; j++) eventIndicators[sl_state_relation[j]] = z[j];
+    for (j = 0; j < NZS; j++) eventIndicators[sl_state_relation[j]] = (z[j] == 0.0) ? -DBL_MIN : z[j];
     return fmi2OK;
 }
 
