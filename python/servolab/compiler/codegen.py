@@ -1237,10 +1237,19 @@ def _update_relations(model, c, vr, instants):
     """model_update_relations: one event iteration step (see model.h)."""
     body = ["    int changed = 0, value;"]
     # every change of a value constant between events marks what is computed from them stale
-    body += [f"    if (V({vr[pre]}) != V({vr[x]})) {{ V({vr[pre]}) = V({vr[x]}); m->held_stale = 1; }}"
-             f"  /* pre({c_comment(x.name)}) */" for pre, x in model.pre_of.items()]
+    # (and the time relations, which may read them)
+    body += [f"    if (V({vr[pre]}) != V({vr[x]})) {{ V({vr[pre]}) = V({vr[x]}); m->held_stale = 1; "
+             f"m->time_relations_fresh = 0; }}  /* pre({c_comment(x.name)}) */" for pre, x in model.pre_of.items()]
+    timed = [k for k, instant in enumerate(instants) if instant]
+    if timed:
+        # switched at this instant by the event iteration, and nothing they read changed since
+        body.append("    if (!m->time_relations_fresh) {")
+        for k in timed:
+            body += ["    " + line for line in _relation_update(model, c, instants, k)]
+        body.append("    }")
     for k in range(len(model.relations)):
-        body += _relation_update(model, c, instants, k)
+        if not instants[k]:
+            body += _relation_update(model, c, instants, k)
     body.append("    if (changed) m->held_stale = 1;")
     triggers = when_triggers(model)
     if triggers:
@@ -1286,6 +1295,7 @@ def _update_relations(model, c, vr, instants):
                  "            if (assigned == 0) break;",
                  "            changed += assigned;",
                  "            m->held_stale = 1;",
+                 "            m->time_relations_fresh = 0;",
                  "            if (model_evaluate_derivatives(m)) return changed;",
                  "        }",
                  f"        if (round == {_MAX_WHEN_ROUNDS})",

@@ -249,19 +249,10 @@ int sl_rt_evaluate_outputs(SLModel *m)
     return 0;
 }
 
-/* Expects r evaluated (at least its derivative part).  The relations and
- * when-clauses read only that part, so the rounds re-evaluate only it; with
- * `outputs` everything is evaluated (and checked) at the end.  Returns the
- * number of relation-update rounds that changed something (0: relations were
- * already consistent), -1 on error. */
-int sl_rt_event_iteration(SLModel *m, int outputs)
+/* sl_rt_event_iteration's rounds once the time relations switched (timed: some changed). */
+static int event_rounds(SLModel *m, int outputs, int timed)
 {
-    int iter, timed;
-    /* the relations on time switch first and the model is evaluated with them: every path to
-     * an event (inside a doStep, its redo at the next one, Model Exchange) starts its rounds
-     * from the same values, and what those relations decide is seen by the first round */
-    timed = model_update_time_relations(m) > 0;
-    if (timed && sl_rt_evaluate_derivatives(m)) return -1;
+    int iter;
     for (iter = 0; iter <= SL_MAX_EVENT_ITER; iter++) {
         int changed;
         m->evaluated = 0;
@@ -275,6 +266,25 @@ int sl_rt_event_iteration(SLModel *m, int outputs)
     sl_log_error(m, "event chattering at t=%.17g: relations still changing after %d "
                  "event iterations", m->time, SL_MAX_EVENT_ITER);
     return -1;
+}
+
+/* Expects r evaluated (at least its derivative part).  The relations and
+ * when-clauses read only that part, so the rounds re-evaluate only it; with
+ * `outputs` everything is evaluated (and checked) at the end.  Returns the
+ * number of relation-update rounds that changed something (0: relations were
+ * already consistent), -1 on error. */
+int sl_rt_event_iteration(SLModel *m, int outputs)
+{
+    int timed, rc;
+    /* the relations on time switch first and the model is evaluated with them: every path to
+     * an event (inside a doStep, its redo at the next one, Model Exchange) starts its rounds
+     * from the same values, and what those relations decide is seen by the first round; the
+     * rounds then leave them as they are unless a value they read changes (model.h) */
+    timed = model_update_time_relations(m) > 0;
+    m->time_relations_fresh = 1;
+    rc = (timed && sl_rt_evaluate_derivatives(m)) ? -1 : event_rounds(m, outputs, timed);
+    m->time_relations_fresh = 0;
+    return rc;
 }
 
 static int compute_parameters(SLInstance *c)

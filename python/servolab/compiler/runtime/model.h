@@ -118,6 +118,11 @@ typedef struct SLModel {
     /* Set by model_update_relations when its when-clauses left the derivative part
      * evaluated at the values it returns with (cleared by the runtime before the call). */
     int evaluated;
+    /* Set by the runtime's event iteration once model_update_time_relations has switched the
+     * time relations at its instant: model_update_relations then leaves them as they are, until
+     * a value they may read changes (a pre value, a when-clause's assignment), which clears it.
+     * 0 outside an event iteration. */
+    int time_relations_fresh;
     /* Opaque pointer to the runtime's instance, for logging. */
     void *instance;
     /* ---- caches from here on: what SL_MODEL_STATE_SIZE leaves out ---- */
