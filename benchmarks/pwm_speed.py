@@ -20,7 +20,10 @@ turn-on/off a state event), 1 s simulated unless ``--stop`` says otherwise:
 rumoca's own ``simulate`` is not compared: rumoca 0.10.2 does not resolve this model's
 switching (it ran a fraction of the PWM periods), so it is no anchor (README).
 
-    python benchmarks/pwm_speed.py [--stop 1] [--me-stop 0.02] [--repeat 3]
+Each figure is the median of ``--repeat`` rounds that run every case once (the machine is
+shared: so the cases compared are measured under the same load).
+
+    python benchmarks/pwm_speed.py [--stop 1] [--me-stop 0.02] [--repeat 5]
 """
 
 import argparse
@@ -45,14 +48,20 @@ def speed_loop():
     return PI(0.3, 27.0, 1e-3, setpoint=8.0, measurement="w_l", command="m", u_min=-1, u_max=1)
 
 
-def median_of(repeat, fn):
-    """Median wall time of ``repeat`` calls and the last result (the machine is shared)."""
-    times, out = [], None
+def interleaved(repeat, cases):
+    """Median wall time per case and each case's last result, the cases run round by round.
+
+    The machine is shared and its load moves the figures by 2x within minutes: each round runs
+    every case once, so the ratios of the medians compare cases measured under the same load.
+    """
+    times = {name: [] for name in cases}
+    out = {}
     for _ in range(repeat):
-        t0 = time.perf_counter()
-        out = fn()
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times), out
+        for name, fn in cases.items():
+            t0 = time.perf_counter()
+            out[name] = fn()
+            times[name].append(time.perf_counter() - t0)
+    return {name: statistics.median(t) for name, t in times.items()}, out
 
 
 def bare_loop(path, stop, h=1e-3):
@@ -101,44 +110,46 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--stop", type=float, default=1.0, help="simulated time of the loops [s]")
     ap.add_argument("--me-stop", type=float, default=0.02, help="simulated time of fmpy ME + CVode [s]")
-    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--repeat", type=int, default=5, help="rounds (every case once per round)")
     args = ap.parse_args(argv)
     pwm = examples.plant_fmu("PWMDrive", MANIFEST)
     avg = examples.plant_fmu("AveragedDrive", MANIFEST)
     stop, rep = args.stop, args.repeat
 
-    t_loop, res = median_of(rep, lambda: servolab.cosimulate(pwm, speed_loop(), stop_time=stop,
-                                                             output_interval=1e-3))
-    t_bare, y_bare = median_of(rep, lambda: bare_loop(pwm, stop))
-    t_avg, res_avg = median_of(rep, lambda: servolab.cosimulate(avg, speed_loop(), stop_time=stop,
-                                                                output_interval=1e-3))
-    t_knee, _ = median_of(rep, lambda: servolab.cosimulate(pwm, speed_loop(), stop_time=stop,
-                                                           start_values={"Vknee": 0.7}, output_interval=1e-3))
-    t_me, me = median_of(1, lambda: me_cvode(pwm, args.me_stop))
     reference = load_reference()
     reference.simulate(1e-3, 0.5)   # compiled outside the timing
-    t_ref, y_ref = median_of(rep, lambda: reference.simulate(stop, 0.5))
-    t_ref_loop, w_ref_loop = median_of(rep, lambda: reference_loop(reference, stop))
-    rows = [("PWMDrive + 1 kHz Python PI loop (cosimulate)", t_loop, stop, ">= 30x (aim 60x)"),
-            ("PWMDrive bare Plant loop, 1 ms doSteps, m = 0.5", t_bare, stop, ""),
+    t, out = interleaved(rep, {
+        "loop": lambda: servolab.cosimulate(pwm, speed_loop(), stop_time=stop, output_interval=1e-3),
+        "bare": lambda: bare_loop(pwm, stop),
+        "avg": lambda: servolab.cosimulate(avg, speed_loop(), stop_time=stop, output_interval=1e-3),
+        "knee": lambda: servolab.cosimulate(pwm, speed_loop(), stop_time=stop, start_values={"Vknee": 0.7},
+                                            output_interval=1e-3),
+        "ref": lambda: reference.simulate(stop, 0.5),
+        "ref_loop": lambda: reference_loop(reference, stop)})
+    t0 = time.perf_counter()
+    me = me_cvode(pwm, args.me_stop)   # once: it is slow
+    t_me = time.perf_counter() - t0
+    rows = [("PWMDrive + 1 kHz Python PI loop (cosimulate)", t["loop"], stop, ">= 30x (aim 60x)"),
+            ("PWMDrive bare Plant loop, 1 ms doSteps, m = 0.5", t["bare"], stop, ""),
             ("fmpy ME + CVode on the same FMU, m = 0.5", t_me if me is not None else float("nan"),
              args.me_stop, ""),
-            ("compiled exact reference (C), m = 0.5", t_ref, stop, ""),
-            ("compiled exact reference + the same PI loop", t_ref_loop, stop, ""),
-            ("AveragedDrive + 1 kHz Python PI loop", t_avg, stop, ">= 100x"),
-            ("PWMDrive + PI loop, Vknee = 0.7 V (no diode events)", t_knee, stop, "")]
+            ("compiled exact reference (C), m = 0.5", t["ref"], stop, ""),
+            ("compiled exact reference + the same PI loop", t["ref_loop"], stop, ""),
+            ("AveragedDrive + 1 kHz Python PI loop", t["avg"], stop, ">= 100x"),
+            ("PWMDrive + PI loop, Vknee = 0.7 V (no diode events)", t["knee"], stop, "")]
     print(f"{'case':52s} {'sim [s]':>8s} {'wall [s]':>9s} {'x real time':>12s}  target")
     for name, wall, simulated, target in rows:
         print(f"{name:52s} {simulated:8.3g} {wall:9.4f} {simulated / wall:12.3g}  {target}")
-    print(f"PI loop final w_l = {res.samples['w_l'][-1]:.6g} rad/s (reference under the same loop "
-          f"{w_ref_loop:.6g}; AveragedDrive {res_avg.samples['w_l'][-1]:.6g})")
+    print(f"PI loop final w_l = {out['loop'].samples['w_l'][-1]:.6g} rad/s (reference under the same loop "
+          f"{out['ref_loop']:.6g}; AveragedDrive {out['avg'].samples['w_l'][-1]:.6g})")
     if me is not None:
-        print(f"FMU CS vs fmpy ME + CVode per simulated second: {(t_me / args.me_stop) / (t_bare / stop):.1f}x faster")
-    print(f"FMU / compiled reference time: bare {t_bare / t_ref:.2f}, under the PI loop {t_loop / t_ref_loop:.2f}; "
-          f"final (i, w_m, phi_m) relative difference "
-          f"{np.max(np.abs(np.asarray(y_bare) - np.asarray(y_ref)) / np.abs(np.asarray(y_ref))):.2e}")
-    return {"rtf_loop": stop / t_loop, "rtf_bare": stop / t_bare, "rtf_avg": stop / t_avg,
-            "rtf_knee": stop / t_knee, "rtf_reference_loop": stop / t_ref_loop}
+        faster = (t_me / args.me_stop) / (t["bare"] / stop)
+        print(f"FMU CS vs fmpy ME + CVode per simulated second: {faster:.1f}x faster")
+    y_bare, y_ref = np.asarray(out["bare"]), np.asarray(out["ref"])
+    print(f"FMU / compiled reference time: bare {t['bare'] / t['ref']:.2f}, under the PI loop "
+          f"{t['loop'] / t['ref_loop']:.2f}; final (i, w_m, phi_m) relative difference "
+          f"{np.max(np.abs(y_bare - y_ref) / np.abs(y_ref)):.2e}")
+    return {f"rtf_{name}": stop / wall for name, wall in t.items()}
 
 
 if __name__ == "__main__":
