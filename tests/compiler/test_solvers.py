@@ -131,19 +131,59 @@ def test_when_clause_samples_a_variable_its_own_event_switches(tmp_path, fmi_typ
 @pytest.mark.parametrize("fmi_type,interval", [("CoSimulation", 1.0), ("CoSimulation", 0.1),
                                                ("CoSimulation", 0.05), ("ModelExchange", 0.3),
                                                ("ModelExchange", 0.25), ("ModelExchange", 0.1)])
-def test_when_clause_never_acts_on_a_mode_the_event_discards(tmp_path, fmi_type, interval):
-    """RelayWhen: x = t crosses c, the relay makes v = x - 1 < 0 and a when-clause counts it:
-    once, at t = c, for thresholds on and between the communication points.  An affine event
-    shown by the indicators' difference quotients but not by the model once fired the clause
-    on the relay's guessed mode (n = 2, or n = 1 at the wrong time).  Under Model Exchange
-    (fmpy's CVode) the event was missed (n = 0): restarted at its root, where the indicator
-    x - c was exactly 0, CVODE took the sign from a little later as its start's."""
-    fmu = servolab.build_fmu(MODELS / "RelayWhen.mo", "RelayWhen", tmp_path)
+@pytest.mark.parametrize("model", ["RelayWhen", "RelayWhenGE"])
+def test_when_clause_never_acts_on_a_mode_the_event_discards(tmp_path, model, fmi_type, interval):
+    """RelayWhen: x = t crosses c (x > c; RelayWhenGE: x >= c), the relay makes v = x - 1 < 0 and
+    a when-clause counts it: once, at t = c, for thresholds on and between the communication
+    points.  An affine event shown by the indicators' difference quotients but not by the model
+    once fired the clause on the relay's guessed mode (n = 2, or n = 1 at the wrong time).  Under
+    Model Exchange (fmpy's CVode) the event was missed (n = 0): restarted at its root, where the
+    indicator x - c was exactly 0, CVODE took the sign from a little later as its start's."""
+    fmu = servolab.build_fmu(MODELS / f"{model}.mo", model, tmp_path)
     for c in [k * 0.05 for k in range(1, 20)] + [0.123, 0.777]:
         result = simulate_fmu(str(fmu), fmi_type=fmi_type, stop_time=1.0, output_interval=interval,
                               start_values={"c": c}, output=["n", "tv"])
         assert result["n"][-1] == 1.0, f"c = {c}: n = {result['n'][-1]}"
         assert abs(result["tv"][-1] - c) <= 1e-12, f"c = {c}: tv = {result['tv'][-1]!r}"
+
+
+def test_relation_holding_at_equality_is_switched_on_the_grid_point_reaching_it(tmp_path):
+    """RelayWhenGE under fmpy's fixed-step Euler (ME, step 0.05): a threshold c on the grid is
+    reached exactly, x >= c holds there, so the clause counts at t = c -- its indicator 0 was on
+    the z <= 0 side (a relation that does not hold), and the event came a step late."""
+    fmu = servolab.build_fmu(MODELS / "RelayWhenGE.mo", "RelayWhenGE", tmp_path)
+    for k in range(1, 19):
+        c = k * 0.05
+        result = simulate_fmu(str(fmu), fmi_type="ModelExchange", solver="Euler", step_size=0.05,
+                              stop_time=1.0, output_interval=0.05, start_values={"c": c}, output=["n", "tv"])
+        assert result["n"][-1] == 1.0 and abs(result["tv"][-1] - c) <= 1e-9, (c, result["tv"][-1])
+
+
+@pytest.mark.parametrize("fmi_type,interval", [("CoSimulation", 1.0), ("CoSimulation", 0.25),
+                                               ("CoSimulation", 0.1), ("ModelExchange", 0.1)])
+def test_relation_holding_with_its_indicator_zero_ends_when_it_turns_negative(tmp_path, fmi_type, interval):
+    """ZeroHoldGE: x >= 0 holds with x exactly 0 until t = 0.5, then x falls: the event is at
+    0.5.  Its indicator 0 counted as the side where the relation does not hold, so the fall was
+    no crossing: the event came at the next doStep (0.6, 0.75), never with one doStep, and
+    never under ME (fmpy's CVode)."""
+    fmu = servolab.build_fmu(MODELS / "ZeroHoldGE.mo", "ZeroHoldGE", tmp_path)
+    result = simulate_fmu(str(fmu), fmi_type=fmi_type, stop_time=1.0, output_interval=interval,
+                          output=["n", "tx"])
+    assert result["n"][-1] == 1.0 and abs(result["tx"][-1] - 0.5) <= 1e-9, result["tx"][-1]
+
+
+@pytest.mark.parametrize("gap", [1e-1, 1e-2, 1e-3, 3e-4, 1e-4, 1e-5])
+def test_root_of_a_path_flat_at_its_rounding_is_found(tmp_path, gap):
+    """SettleRC in one doStep of 40 T: v = V (1 - exp(-t/T)) passes hi = V - gap at
+    T ln(V/gap).  Where the computed indicator v - hi is exactly 0 over many ulps, Newton's step is
+    0 and nudges of half the tolerance crawled, so the root was returned many time constants
+    late (9.6 T at gap = 3e-4); within the conditioning, eps V T / gap, of the exact time."""
+    fmu = servolab.build_fmu(MODELS / "SettleRC.mo", "SettleRC", tmp_path)
+    V, T = 10.0, 1e-3
+    result = simulate_fmu(str(fmu), fmi_type="CoSimulation", stop_time=40 * T, output_interval=40 * T,
+                          start_values={"hi": V - gap}, output=["th"])
+    exact = T * np.log(V / gap)
+    assert abs(result["th"][-1] - exact) <= 1e-13 + 1e3 * np.finfo(float).eps * V * T / gap, result["th"][-1]
 
 
 @pytest.mark.parametrize("interval", [1.0, 0.25, 0.1])
@@ -173,6 +213,27 @@ def test_event_paths_agree_on_relations_a_time_event_switches(tmp_path, fmi_type
     np.testing.assert_array_equal(result["n"][t > 0.5 + 1e-9], 1.0)
     np.testing.assert_array_equal(result["y"][t > 0.5 + 1e-9], 2.0)
     np.testing.assert_array_equal(result["n"][t < 0.5 - 1e-9], 0.0)
+
+
+@pytest.mark.parametrize("fmi_type,interval", [("CoSimulation", 1.0), ("CoSimulation", 0.3),
+                                               ("CoSimulation", 0.1), ("ModelExchange", 0.3)])
+def test_time_relation_whose_instant_an_equation_computes_switches_in_the_same_event(tmp_path, fmi_type,
+                                                                                     interval):
+    """TimeChainInteger: k = 1 from t1 on (a time relation) moves the instant of time >= 10 - 10k
+    to 0, so at t1 that relation becomes true too and its clause fires once, at t1; with t1 = 0
+    it holds from the start (w = 1) and never rises.  The event iteration's rounds once left the
+    second relation as switched before k changed (tw at the next doStep, a firing at t = 0)."""
+    fmu = servolab.build_fmu(MODELS / "TimeChainInteger.mo", "TimeChainInteger", tmp_path)
+    for t1 in (0.3, 0.123, 0.0):
+        result = simulate_fmu(str(fmu), fmi_type=fmi_type, stop_time=1.0, output_interval=interval,
+                              start_values={"t1": t1}, output=["n", "tw", "w"])
+        t = result["time"]
+        away = np.abs(t - t1) > 1e-9   # fmpy's ME records an output point at an event before it
+        np.testing.assert_array_equal(result["w"][away], (t[away] > t1).astype(float))
+        if t1 > 0:
+            assert result["n"][-1] == 1.0 and abs(result["tw"][-1] - t1) <= 1e-12, (t1, result["tw"][-1])
+        else:
+            assert result["n"][-1] == 0.0, t1
 
 
 @pytest.mark.parametrize("c", [0.5, 0.5 - 1e-16, 0.5 + 1e-16, 0.4999999999, 0.75])

@@ -227,6 +227,13 @@ def _array(ctype, name, values, per_line=8):
         ",\n    ".join(rows) + "\n};\n"
 
 
+def _indicator(relation, c):
+    """The C expression of a relation's event indicator: positive exactly where it holds."""
+    if relation.op in (">=", "<="):
+        return f"sl_closed_indicator({c(relation.indicator)})"
+    return c(relation.indicator)
+
+
 def split_evaluation(model, instants=None):
     """Split the evaluation steps into those the solver needs and those only read at communication points.
 
@@ -393,7 +400,8 @@ def generate_model_c(model, plan=None):
     out.append(_array("char *const", "sl_var_name", [c_string(v.name) for v in model.variables], 4))
 
     # events: a relation on time alone (a PWM edge) is a time event, stepped to; the others' indicators
-    body = [f"    z[{j}] = {c(model.relations[k].indicator)};" for j, k in enumerate(state_relations)]
+    # a relation that holds at equality (>=, <=) has its indicator 0 there moved to the positive side
+    body = [f"    z[{j}] = {_indicator(model.relations[k], c)};" for j, k in enumerate(state_relations)]
     body = body or ["    (void)m;", "    (void)z;"]
     out.append("void model_state_indicators(const SLModel *m, double *z)\n{\n" + "\n".join(body) + "\n}\n")
 
@@ -1240,15 +1248,20 @@ def _update_relations(model, c, vr, instants):
     # (and the time relations, which may read them)
     body += [f"    if (V({vr[pre]}) != V({vr[x]})) {{ V({vr[pre]}) = V({vr[x]}); m->held_stale = 1; "
              f"m->time_relations_fresh = 0; }}  /* pre({c_comment(x.name)}) */" for pre, x in model.pre_of.items()]
-    timed = [k for k, instant in enumerate(instants) if instant]
-    if timed:
-        # switched at this instant by the event iteration, and nothing they read changed since
+    # time relations whose instants read only values that change at a pre update or a
+    # when-clause's assignment (or parameters): switched at this instant by the event iteration,
+    # they stay as they are until one of those clears the flag; an instant reading a discrete
+    # variable an equation computes (an Integer from a relation) is evaluated every round
+    steady = ({v.symbol for v in model.variables if v.variability == "fixed"} | set(model.pre_of)
+              | {w.target for w in model.when_assignments})
+    fresh = [k for k, instant in enumerate(instants) if instant and instant.time.free_symbols <= steady]
+    if fresh:
         body.append("    if (!m->time_relations_fresh) {")
-        for k in timed:
+        for k in fresh:
             body += ["    " + line for line in _relation_update(model, c, instants, k)]
         body.append("    }")
     for k in range(len(model.relations)):
-        if not instants[k]:
+        if k not in fresh:
             body += _relation_update(model, c, instants, k)
     body.append("    if (changed) m->held_stale = 1;")
     triggers = when_triggers(model)

@@ -1019,10 +1019,11 @@ fmi2Status fmi2GetDerivatives(fmi2Component comp, fmi2Real derivatives[], size_t
 }
 
 /* A time event's indicator is the sign of its relation (the master steps to its instant, which
- * fmi2NewDiscreteStates reports); the others' are the model's, an exact 0 reported as -DBL_MIN:
- * the same domain (z <= 0), but CVODE, restarted at the root it found where z = 0, takes the sign
- * a little later for the sign at its start and so never reports the crossing to z > 0 that
- * follows (fmpy's CVode missed the event of a relation x > c reached exactly). */
+ * fmi2NewDiscreteStates reports); the others' are the model's (positive exactly where the
+ * relation holds: FMI's domain z > 0 or z <= 0 is the relation's value), an exact 0 reported as
+ * -DBL_MIN, the same domain: CVODE, restarted at the root it found where z = 0, takes the sign a
+ * little later for the sign at its start and so never reports the crossing that follows (fmpy's
+ * CVode missed the event of a relation x > c reached exactly). */
 fmi2Status fmi2GetEventIndicators(fmi2Component comp, fmi2Real eventIndicators[], size_t ni)
 {
     double z[SL_DIM(NZS)] = {0.0};

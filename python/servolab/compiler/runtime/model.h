@@ -193,9 +193,9 @@ SL_UNIT_LOCAL int model_evaluate(SLModel *m);
 
 /* The event indicators of the relations that are not time events, from the values computed
  * by the last model_evaluate_derivatives() (or model_evaluate()): z[j] belongs to relation
- * sl_state_relation[j].  For a relation that is currently true the indicator is positive, for
- * one that is false it is negative or zero, and a sign change means the relation would
- * change. */
+ * sl_state_relation[j].  Positive exactly where the relation holds (x >= c at x = c included:
+ * sl_closed_indicator), negative or zero where it does not, so a sign change means the relation
+ * would change. */
 SL_UNIT_LOCAL void model_state_indicators(const SLModel *m, double *z);
 
 /* One event iteration step: set pre(x) = x for the discrete variables,
@@ -273,6 +273,13 @@ static inline void sl_lu_solve(int n, const double *LU, const int *piv, double *
 
 /* A sum of terms of total size `size` (the sum of their magnitudes): zero where it cancels to
  * within rounding, as the exact solve it stands for gives. */
+/* The indicator z of a relation that holds at z = 0 (x >= c: z = x - c): DBL_MIN there, so that
+ * it is positive exactly where the relation holds, as every indicator (model_state_indicators). */
+static inline double sl_closed_indicator(double z)
+{
+    return z == 0.0 ? DBL_MIN : z;
+}
+
 static inline double sl_cancelled(double sum, double size)
 {
     return fabs(sum) <= 8.0 * DBL_EPSILON * size ? 0.0 : sum;

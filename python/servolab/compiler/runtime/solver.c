@@ -1238,8 +1238,8 @@ static double path_bend(const SLPath *p, const double *em)
  * positive_at_0, given p(h) = p_h that differs: Newton on a bracket.  It ends when the bracket
  * closes (an iterate converged is nudged across the root, so that it closes from both sides)
  * or, where the path bounds |p''|, when Newton's error bound |p''| / (2 |p'|) step^2, taken
- * twice, puts the root within a quarter of the tolerance of the next iterate: then tau is
- * half the tolerance past it, without the evaluations that would close the bracket.
+ * twice, puts the root within a quarter of the rounding of its time of the next iterate: then
+ * tau is half that rounding past it, without the evaluations that would close the bracket.
  * h_is_root: h is another indicator's root, tested first as this one's (indicators crossing
  * together). */
 static double path_root(const SLPath *path, int positive_at_0, double t0, double h, double p_h,
@@ -1247,7 +1247,7 @@ static double path_root(const SLPath *path, int positive_at_0, double t0, double
 {
     double lo = 0.0, hi = h, tau, slope, p, em[SL_DIM(NX)];
     double tol = 2.0 * DBL_EPSILON * fmax(fabs(t0), fabs(t0 + h));
-    int iter;
+    int iter, flat = 0;
     if (h_is_root && h > tol) {
         double before = path_value(path, h - tol, &slope, NULL);
         if ((before > 0.0) == positive_at_0) return h;
@@ -1259,18 +1259,22 @@ static double path_root(const SLPath *path, int positive_at_0, double t0, double
         p = path_value(path, tau, &slope, em);
         if ((p > 0.0) == positive_at_0) lo = tau; else hi = tau;
         if (hi - lo <= tol) break;
-        if (slope != 0.0) {
-            double step = p / slope, miss;
+        flat = (p == 0.0) ? flat + 1 : 0;
+        if (slope == 0.0 || flat > 1) {
+            /* bisected: where the computed path is 0 over many ulps (a nudge found 0 again),
+             * nudges would crawl */
+            next = 0.5 * (lo + hi);
+        } else {
+            /* the rounding of the root's own time (tol is that of the step's end) */
+            double step = p / slope, ulp = DBL_EPSILON * fabs(t0 + tau), miss;
             next = tau - step;
             /* a step this small is where the bound can hold: only then is it computed */
             if (fabs(step) < 0x1p-20 * h && next > lo && next < hi) {
                 miss = fabs(path_bend(path, em) / slope) * step * step;
-                if (miss <= 0.25 * tol) return fmin(hi, next + miss + 0.5 * tol);
+                if (miss <= 0.25 * ulp) return fmin(hi, next + miss + 0.5 * ulp);
             }
-        } else {
-            next = 0.5 * (lo + hi);
+            if (fabs(next - tau) < 0.5 * tol) next = (tau == lo) ? tau + 0.5 * tol : tau - 0.5 * tol;
         }
-        if (fabs(next - tau) < 0.5 * tol) next = (tau == lo) ? tau + 0.5 * tol : tau - 0.5 * tol;
         tau = next;
     }
     return hi;
