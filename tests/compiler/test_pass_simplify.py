@@ -104,3 +104,14 @@ def test_jacobian_rows_separate_the_switched_electrics_from_the_mechanics(tmp_pa
                     "der(phi)": "SL_ROW_SHARED | SL_ROW_AFFINE",
                     "der(w)": "SL_ROW_SHARED"}                  # sin(phi): changes along the run
     assert indicator_rows == ["SL_ROW_SHARED | SL_ROW_AFFINE"]  # z = i
+
+
+def test_a_state_with_a_constant_derivative_compiles(tmp_path):
+    """der(x) = 0 is solved to the Python int 0, on which the simplification's sympy calls
+    failed (AttributeError: 'int' object has no attribute 'has')."""
+    path = tmp_path / "DerZero.mo"
+    path.write_text('model DerZero "x constant"\n  Real x(start = 1, fixed = true) "held";\n'
+                    '  Real y "twice x";\nequation\n  der(x) = 0;\n  y = 2*x;\nend DerZero;\n')
+    model = compile_flat_model(load_flat_model(path, "DerZero"), "DerZero")
+    assert [(str(s.target), s.expr) for s in model.steps if isinstance(s, Assignment)
+            and str(s.target) == "der(x)"] == [("der(x)", 0)]

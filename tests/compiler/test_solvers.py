@@ -172,6 +172,24 @@ def test_relation_holding_with_its_indicator_zero_ends_when_it_turns_negative(tm
     assert result["n"][-1] == 1.0 and abs(result["tx"][-1] - 0.5) <= 1e-9, result["tx"][-1]
 
 
+@pytest.mark.parametrize("fmi_type,interval", [("CoSimulation", 1.0), ("CoSimulation", 0.3),
+                                               ("CoSimulation", 0.1), ("ModelExchange", 0.1)])
+def test_relation_and_its_indicator_agree_at_rounding(tmp_path, fmi_type, interval):
+    """HeldAtRounding: x + a >= b with x0 + a = b in decimals (its indicator x + a - b is 0 in
+    doubles, (x + a) >= b computed apart is false): the relation holds until x moves, so a fall
+    from t = 0.5 switches it there once and a rise never.  Computed apart, the relation and the
+    indicator disagreed: the rise was taken for a crossing that never came (y = -1 to the end
+    in one doStep, a doStep late otherwise)."""
+    fmu = servolab.build_fmu(MODELS / "HeldAtRounding.mo", "HeldAtRounding", tmp_path)
+    for slope, falls in ((-1.0, 1.0), (1.0, 0.0)):
+        result = simulate_fmu(str(fmu), fmi_type=fmi_type, stop_time=1.0, output_interval=interval,
+                              start_values={"s": slope}, output=["nr", "nf", "tf", "y"])
+        assert result["y"][0] == 1.0 and result["nr"][-1] == 0.0, slope
+        assert result["nf"][-1] == falls and result["y"][-1] == (-1.0 if falls else 1.0), slope
+        if falls:
+            assert abs(result["tf"][-1] - 0.5) <= 1e-9, result["tf"][-1]
+
+
 @pytest.mark.parametrize("gap", [1e-1, 1e-2, 1e-3, 3e-4, 1e-4, 1e-5])
 def test_root_of_a_path_flat_at_its_rounding_is_found(tmp_path, gap):
     """SettleRC in one doStep of 40 T: v = V (1 - exp(-t/T)) passes hi = V - gap at

@@ -37,6 +37,10 @@ class Assignment:
     expr: sympy.Expr
     location: SourceLocation | None = None
 
+    def __post_init__(self):
+        # a solved constant (der(x) = 0) may come back as a Python int
+        self.expr = sympy.sympify(self.expr)
+
 
 @dataclass
 class LinearSystem:

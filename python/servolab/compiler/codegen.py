@@ -1226,8 +1226,9 @@ def _relation_update(model, c, instants, k):
         op = ">=" if instants[k].rising else "<"
         value = f"(m->time) {op} ({c(instants[k].time)})"
     else:
-        rel = model.relations[k]
-        value = f"({c(rel.lhs)}) {rel.op} ({c(rel.rhs)})"
+        # from the indicator itself (model_state_indicators): lhs op rhs computed apart could
+        # round to the other side of an indicator that is 0 or a rounding from it
+        value = f"({_indicator(model.relations[k], c)}) > 0.0"
     return [f"    value = {value};", f"    if (value != m->rel[{k}]) {{ m->rel[{k}] = value; changed++; }}"]
 
 
