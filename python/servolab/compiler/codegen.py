@@ -1261,8 +1261,9 @@ def _update_relations(model, c, vr, instants):
         for k in fresh:
             body += ["    " + line for line in _relation_update(model, c, instants, k)]
         body.append("    }")
+    skipped = set(fresh)
     for k in range(len(model.relations)):
-        if k not in fresh:
+        if k not in skipped:
             body += _relation_update(model, c, instants, k)
     body.append("    if (changed) m->held_stale = 1;")
     triggers = when_triggers(model)

@@ -271,8 +271,6 @@ static inline void sl_lu_solve(int n, const double *LU, const int *piv, double *
     }
 }
 
-/* A sum of terms of total size `size` (the sum of their magnitudes): zero where it cancels to
- * within rounding, as the exact solve it stands for gives. */
 /* The indicator z of a relation that holds at z = 0 (x >= c: z = x - c): DBL_MIN there, so that
  * it is positive exactly where the relation holds, as every indicator (model_state_indicators). */
 static inline double sl_closed_indicator(double z)
@@ -280,6 +278,8 @@ static inline double sl_closed_indicator(double z)
     return z == 0.0 ? DBL_MIN : z;
 }
 
+/* A sum of terms of total size `size` (the sum of their magnitudes): zero where it cancels to
+ * within rounding, as the exact solve it stands for gives. */
 static inline double sl_cancelled(double sum, double size)
 {
     return fabs(sum) <= 8.0 * DBL_EPSILON * size ? 0.0 : sum;
